@@ -1,0 +1,14 @@
+add_library(swell_engine
+  src/cell_list.cpp
+  src/config.cpp
+  src/contact_table.cpp
+  src/pair_list.cpp
+  src/particles.cpp
+  src/random.cpp
+  src/simulation.cpp
+  src/stability.cpp
+)
+add_library(swell::engine ALIAS swell_engine)
+target_include_directories(swell_engine PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(swell_engine PUBLIC swell::kernels fmt::fmt PRIVATE tomlplusplus::tomlplusplus swell_warnings)

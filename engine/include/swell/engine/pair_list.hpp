@@ -1,0 +1,46 @@
+#pragma once
+// Candidate pairs within a_i + a_j + skin, sorted by (id_i, id_j) with id_i < id_j, and the
+// rebuild test that accounts for displacement and radius growth since the last build.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "swell/engine/aligned.hpp"
+#include "swell/engine/cell_list.hpp"
+#include "swell/engine/particles.hpp"
+#include "swell/kernels/arrays.hpp"
+
+namespace swell {
+
+inline std::uint64_t pair_key(std::int32_t id_i, std::int32_t id_j) {
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(id_i)) << 32) | static_cast<std::uint32_t>(id_j);
+}
+
+class PairList {
+ public:
+  // Finds every pair with minimum-image distance < a_i + a_j + skin. Remembers positions and
+  // radii for the rebuild test.
+  void build(const Particles& particles, double box_length, double skin);
+  // True when some pair outside the list may have come into contact: twice the largest
+  // displacement plus twice the largest radius increase reaches the skin.
+  bool needs_rebuild(const Particles& particles) const;
+
+  std::size_t size() const { return key_.size(); }
+  const std::vector<std::uint64_t>& keys() const { return key_; }
+  const aligned_vector<std::int32_t>& first() const { return i_; }
+  const aligned_vector<std::int32_t>& second() const { return j_; }
+  kernels::PairView view() const { return {i_.data(), j_.data()}; }
+  const CellList& cells() const { return cells_; }
+  double skin() const { return skin_; }
+  std::int64_t builds() const { return builds_; }
+
+ private:
+  CellList cells_;
+  aligned_vector<std::int32_t> i_, j_;
+  std::vector<std::uint64_t> key_;
+  aligned_vector<double> x0_, y0_, z0_, r0_;
+  double skin_ = 0.0;
+  std::int64_t builds_ = 0;
+};
+
+}  // namespace swell

@@ -1,0 +1,32 @@
+#pragma once
+// Particles as a structure of arrays. Positions are not wrapped into the box: the minimum image
+// is taken for every branch vector, the cell list wraps when it bins, and the distance from the
+// lattice site (G2) is simply position - site. The persistent id survives re-ordering.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "swell/engine/aligned.hpp"
+#include "swell/kernels/arrays.hpp"
+
+namespace swell {
+
+struct Particles {
+  aligned_vector<double> x, y, z;
+  aligned_vector<double> vx, vy, vz;
+  aligned_vector<double> wx, wy, wz;
+  aligned_vector<double> fx, fy, fz;
+  aligned_vector<double> tx, ty, tz;  // torques
+  aligned_vector<double> radius, mass, inv_mass, inv_inertia;
+  aligned_vector<std::int32_t> id;
+
+  std::size_t size() const { return id.size(); }
+  void resize(std::size_t n);
+  kernels::ParticleView view() const;
+  // new[k] = old[order[k]] for every array.
+  void permute(const std::vector<std::int32_t>& order);
+  // Sets radius, mass and inverse inertia of particle k from its radius (model.md section 0).
+  void set_radius(std::size_t k, double r, double density);
+};
+
+}  // namespace swell

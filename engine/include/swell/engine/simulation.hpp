@@ -1,0 +1,80 @@
+#pragma once
+// The swelling run: owns the particles, pair list, contact history and the protocol G1-G5,
+// and the order of a time step (I1). No global state: several can live in one process.
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "swell/engine/config.hpp"
+#include "swell/engine/contact_table.hpp"
+#include "swell/engine/observables.hpp"
+#include "swell/engine/pair_list.hpp"
+#include "swell/engine/particles.hpp"
+
+namespace swell {
+
+// A numerical failure (NaN/Inf, overlap beyond the safe fraction). The message names the step
+// and the particles.
+class NumericalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class KernelKind { Reference };
+KernelKind parse_kernel_kind(const std::string& name);  // throws ConfigError
+
+class Simulation {
+ public:
+  explicit Simulation(Config config, KernelKind kernel = KernelKind::Reference);
+
+  const Config& config() const { return config_; }
+  Phase phase() const { return phase_; }
+  bool finished() const { return phase_ == Phase::Done; }
+  double time() const { return time_; }
+  std::int64_t step_count() const { return steps_; }
+  double dt() const { return dt_; }           // of the last step taken
+  double next_dt() const;                     // of the next step, before protocol shortening
+  double volume_fraction() const { return volume_fraction_; }
+  double phase_time_left() const;             // simulated time until the current phase ends
+
+  // One velocity-Verlet step; the last step of a phase is shortened to end it exactly.
+  void step();
+  Sample sample() const;
+
+  const Particles& particles() const { return particles_; }
+  const PairList& pairs() const { return pairs_; }
+  const ContactTable& history() const { return history_; }
+  const PairResults& pair_results() const { return results_; }
+  double lattice_spacing() const;
+  std::int64_t pair_list_builds() const { return pairs_.builds(); }
+
+  // For tests and embedding: replace the state and recompute forces (velocities are half-step
+  // consistent only after the next step).
+  Particles& mutable_particles() { return particles_; }
+  ContactTable& mutable_history() { return history_; }
+  void set_phase(Phase p);
+  void refresh();  // rebuild the pair list (keeping history) and recompute forces
+  // Re-order particles in memory (new[k] = old[order[k]]); ids and history are kept.
+  void reorder(const std::vector<std::int32_t>& order);
+
+ private:
+  void initialize_lattice();  // G1
+  void initialize_velocities();  // G2
+  void rebuild_pairs();
+  void compute_forces(double dt);
+  bool damping_on() const;
+  void advance_phase();
+
+  Config config_;
+  KernelKind kernel_;
+  Particles particles_;
+  PairList pairs_;
+  ContactTable history_;
+  PairResults results_;
+  Phase phase_ = Phase::Growth;
+  double time_ = 0.0, phase_start_ = 0.0, dt_ = 0.0;
+  double volume_fraction_ = 0.0, min_radius_ = 0.0;
+  std::int64_t steps_ = 0;
+};
+
+}  // namespace swell

@@ -1,0 +1,88 @@
+#include "swell/engine/pair_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace swell {
+namespace {
+double wrap(double d, double box_length) { return d - box_length * std::nearbyint(d / box_length); }
+
+struct Candidate {
+  std::uint64_t key;
+  std::int32_t i, j;
+};
+}  // namespace
+
+void PairList::build(const Particles& p, double box_length, double skin) {
+  const std::size_t n = p.size();
+  const double r_max = n ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0;
+  skin_ = skin;
+  cells_.build(p.x.data(), p.y.data(), p.z.data(), n, box_length, 2.0 * r_max + skin);
+  std::vector<Candidate> found;
+  found.reserve(4 * n);
+  auto consider = [&](std::int32_t a, std::int32_t b) {
+    const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
+    const double dx = wrap(p.x[ua] - p.x[ub], box_length);
+    const double dy = wrap(p.y[ua] - p.y[ub], box_length);
+    const double dz = wrap(p.z[ua] - p.z[ub], box_length);
+    const double reach = p.radius[ua] + p.radius[ub] + skin;
+    if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
+    if (p.id[ua] > p.id[ub]) std::swap(a, b);
+    found.push_back({pair_key(p.id[static_cast<std::size_t>(a)], p.id[static_cast<std::size_t>(b)]), a, b});
+  };
+  const int m = cells_.cells_per_side();
+  if (m < 3) {
+    // Fewer than three cells per side: neighbour cells would repeat; test every pair.
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::size_t b = a + 1; b < n; ++b) consider(static_cast<std::int32_t>(a), static_cast<std::int32_t>(b));
+  } else {
+    const auto& start = cells_.cell_start();
+    const auto& order = cells_.order();
+    for (int cz = 0; cz < m; ++cz)
+      for (int cy = 0; cy < m; ++cy)
+        for (int cx = 0; cx < m; ++cx) {
+          const int c = cells_.cell_index(cx, cy, cz);
+          // Half stencil: the cell itself (pairs a < b) and 13 of its 26 neighbours.
+          for (int s = 0; s < 14; ++s) {
+            static const int offsets[14][3] = {{0, 0, 0},  {1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},
+                                               {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
+                                               {1, 0, 1},  {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+            const int d = cells_.cell_index(cx + offsets[s][0], cy + offsets[s][1], cz + offsets[s][2]);
+            for (std::int32_t u = start[static_cast<std::size_t>(c)]; u < start[static_cast<std::size_t>(c) + 1]; ++u) {
+              const std::int32_t a = order[static_cast<std::size_t>(u)];
+              const std::int32_t v0 = s == 0 ? u + 1 : start[static_cast<std::size_t>(d)];
+              for (std::int32_t v = v0; v < start[static_cast<std::size_t>(d) + 1]; ++v)
+                consider(a, order[static_cast<std::size_t>(v)]);
+            }
+          }
+        }
+  }
+  std::sort(found.begin(), found.end(), [](const Candidate& a, const Candidate& b) { return a.key < b.key; });
+  key_.resize(found.size());
+  i_.resize(found.size());
+  j_.resize(found.size());
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    key_[k] = found[k].key;
+    i_[k] = found[k].i;
+    j_[k] = found[k].j;
+  }
+  x0_.assign(p.x.begin(), p.x.end());
+  y0_.assign(p.y.begin(), p.y.end());
+  z0_.assign(p.z.begin(), p.z.end());
+  r0_.assign(p.radius.begin(), p.radius.end());
+  ++builds_;
+}
+
+bool PairList::needs_rebuild(const Particles& p) const {
+  if (x0_.size() != p.size()) return true;
+  double max_disp_sq = 0.0, max_growth = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const double dx = p.x[k] - x0_[k], dy = p.y[k] - y0_[k], dz = p.z[k] - z0_[k];
+    max_disp_sq = std::max(max_disp_sq, dx * dx + dy * dy + dz * dz);
+    max_growth = std::max(max_growth, p.radius[k] - r0_[k]);
+  }
+  return 2.0 * std::sqrt(max_disp_sq) + 2.0 * max_growth >= skin_;
+}
+
+}  // namespace swell

@@ -1,0 +1,41 @@
+#include "swell/engine/particles.hpp"
+
+namespace swell {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+template <class V>
+void apply(V& v, const std::vector<std::int32_t>& order) {
+  V out(v.size());
+  for (std::size_t k = 0; k < order.size(); ++k) out[k] = v[static_cast<std::size_t>(order[k])];
+  v.swap(out);
+}
+}  // namespace
+
+void Particles::resize(std::size_t n) {
+  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius, &mass,
+                  &inv_mass, &inv_inertia})
+    a->assign(n, 0.0);
+  id.assign(n, 0);
+}
+
+kernels::ParticleView Particles::view() const {
+  return {x.data(), y.data(), z.data(), vx.data(), vy.data(), vz.data(),
+          wx.data(), wy.data(), wz.data(), radius.data()};
+}
+
+void Particles::permute(const std::vector<std::int32_t>& order) {
+  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius, &mass,
+                  &inv_mass, &inv_inertia})
+    apply(*a, order);
+  apply(id, order);
+}
+
+void Particles::set_radius(std::size_t k, double r, double density) {
+  radius[k] = r;
+  mass[k] = density * 4.0 / 3.0 * kPi * r * r * r;
+  inv_mass[k] = 1.0 / mass[k];
+  inv_inertia[k] = 1.0 / (0.4 * mass[k] * r * r);
+}
+
+}  // namespace swell

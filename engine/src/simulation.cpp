@@ -1,0 +1,341 @@
+#include "swell/engine/simulation.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "swell/engine/random.hpp"
+#include "swell/engine/stability.hpp"
+#include "swell/kernels/reference.hpp"
+
+namespace swell {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+const char* phase_name(Phase phase) {
+  switch (phase) {
+    case Phase::Mixing: return "mixing";
+    case Phase::Growth: return "growth";
+    case Phase::Relaxation: return "relaxation";
+    case Phase::Done: return "done";
+  }
+  return "?";
+}
+
+KernelKind parse_kernel_kind(const std::string& name) {
+  if (name == "reference") return KernelKind::Reference;
+  throw ConfigError(fmt::format("--kernel {}: unknown kernel (expected: reference)", name));
+}
+
+Simulation::Simulation(Config config, KernelKind kernel) : config_(std::move(config)), kernel_(kernel) {
+  validate(config_);
+  initialize_lattice();
+  initialize_velocities();
+  phase_ = config_.disorder.duration > 0.0 ? Phase::Mixing : Phase::Growth;
+  rebuild_pairs();
+  compute_forces(0.0);
+}
+
+double Simulation::lattice_spacing() const {
+  return config_.system.box_length / static_cast<double>(config_.system.n_per_side);
+}
+
+void Simulation::initialize_lattice() {
+  const auto n = config_.system.n_per_side;
+  const double spacing = lattice_spacing();
+  particles_.resize(static_cast<std::size_t>(n * n * n));
+  std::size_t k = 0;
+  for (std::int64_t iz = 0; iz < n; ++iz)
+    for (std::int64_t iy = 0; iy < n; ++iy)
+      for (std::int64_t ix = 0; ix < n; ++ix, ++k) {
+        particles_.id[k] = static_cast<std::int32_t>(k);
+        particles_.x[k] = (static_cast<double>(ix) + 0.5) * spacing;
+        particles_.y[k] = (static_cast<double>(iy) + 0.5) * spacing;
+        particles_.z[k] = (static_cast<double>(iz) + 0.5) * spacing;
+        particles_.set_radius(k, config_.system.radius, config_.system.density);
+      }
+  min_radius_ = config_.system.radius;
+  volume_fraction_ = config_.initial_volume_fraction();
+}
+
+void Simulation::initialize_velocities() {
+  // G2: Gaussian components keyed by (seed, id), momentum removed, scaled to the RMS speed.
+  Particles& p = particles_;
+  const std::size_t n = p.size();
+  const std::uint64_t seed = config_.disorder.seed;
+  double px = 0, py = 0, pz = 0, m = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto id = static_cast<std::uint64_t>(p.id[k]);
+    p.vx[k] = random_normal(seed, id, RandomPurpose::InitialVelocity, 0);
+    p.vy[k] = random_normal(seed, id, RandomPurpose::InitialVelocity, 1);
+    p.vz[k] = random_normal(seed, id, RandomPurpose::InitialVelocity, 2);
+    px += p.mass[k] * p.vx[k];
+    py += p.mass[k] * p.vy[k];
+    pz += p.mass[k] * p.vz[k];
+    m += p.mass[k];
+  }
+  double sum_sq = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    p.vx[k] -= px / m;
+    p.vy[k] -= py / m;
+    p.vz[k] -= pz / m;
+    sum_sq += p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k];
+  }
+  const double rms = std::sqrt(sum_sq / static_cast<double>(n));
+  const double scale = rms > 0.0 ? config_.disorder.speed / rms : 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    p.vx[k] *= scale;
+    p.vy[k] *= scale;
+    p.vz[k] *= scale;
+  }
+}
+
+void Simulation::rebuild_pairs() {
+  const std::vector<std::uint64_t> old_keys = pairs_.keys();
+  const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
+  pairs_.build(particles_, config_.system.box_length, config_.neighbor.skin * r_max);
+  history_ = history_.merged(old_keys, pairs_.keys());
+  results_ = results_.merged(old_keys, pairs_.keys());
+}
+
+bool Simulation::damping_on() const {
+  return phase_ == Phase::Mixing ? config_.disorder.damping : true;
+}
+
+void Simulation::compute_forces(double dt) {
+  Particles& p = particles_;
+  const std::size_t n = p.size();
+  const double gb = damping_on() ? config_.damping.background : 0.0;
+  const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
+  for (std::size_t k = 0; k < n; ++k) {  // B1, B2
+    p.fx[k] = -gb * p.vx[k];
+    p.fy[k] = -gb * p.vy[k];
+    p.fz[k] = -gb * p.vz[k];
+    const double c = -gbr * p.radius[k] * p.radius[k];
+    p.tx[k] = c * p.wx[k];
+    p.ty[k] = c * p.wy[k];
+    p.tz[k] = c * p.wz[k];
+  }
+  const std::size_t m = pairs_.size();
+  if (m == 0) return;
+  kernels::reference::contact_loop(p.view(), pairs_.view(), history_.view(), results_.view(), 0, m,
+                                   config_.system.box_length, config_.contact, dt);
+  // Add the per-pair results in pair order: the sum does not depend on how pairs were computed.
+  const auto& pi = pairs_.first();
+  const auto& pj = pairs_.second();
+  const double limit = config_.safety.max_overlap;
+  for (std::size_t q = 0; q < m; ++q) {
+    if (!(results_.flags[q] & kernels::kTouching)) continue;
+    const auto i = static_cast<std::size_t>(pi[q]), j = static_cast<std::size_t>(pj[q]);
+    if (!(results_.overlap[q] <= limit * std::min(p.radius[i], p.radius[j])))
+      throw NumericalError(fmt::format(
+          "step {}: overlap {:.6g} between particles {} and {} (radii {:.6g}, {:.6g}) exceeds safety.max_overlap = {:g} "
+          "of the smaller radius; the time step may be too large or the particles too fast",
+          steps_, results_.overlap[q], p.id[i], p.id[j], p.radius[i], p.radius[j], limit));
+    p.fx[i] += results_.fx[q];
+    p.fy[i] += results_.fy[q];
+    p.fz[i] += results_.fz[q];
+    p.fx[j] -= results_.fx[q];
+    p.fy[j] -= results_.fy[q];
+    p.fz[j] -= results_.fz[q];
+    p.tx[i] += results_.tix[q];
+    p.ty[i] += results_.tiy[q];
+    p.tz[i] += results_.tiz[q];
+    p.tx[j] += results_.tjx[q];
+    p.ty[j] += results_.tjy[q];
+    p.tz[j] += results_.tjz[q];
+  }
+}
+
+double Simulation::next_dt() const {
+  if (config_.time.dt > 0.0) return config_.time.dt;
+  return contact_duration(config_, min_radius_) / config_.time.steps_per_contact;  // D3
+}
+
+double Simulation::phase_time_left() const {
+  switch (phase_) {
+    case Phase::Mixing: return config_.disorder.duration - (time_ - phase_start_);
+    case Phase::Growth:
+      return std::max(0.0, std::log(config_.growth.target_volume_fraction / volume_fraction_) / (3.0 * config_.growth.rate));
+    case Phase::Relaxation: return config_.relaxation.duration - (time_ - phase_start_);
+    case Phase::Done: return 0.0;
+  }
+  return 0.0;
+}
+
+void Simulation::set_phase(Phase p) {
+  phase_ = p;
+  phase_start_ = time_;
+}
+
+void Simulation::advance_phase() {
+  if (phase_ == Phase::Mixing) set_phase(Phase::Growth);
+  else if (phase_ == Phase::Growth) set_phase(config_.relaxation.duration > 0.0 ? Phase::Relaxation : Phase::Done);
+  else set_phase(Phase::Done);
+}
+
+void Simulation::step() {
+  if (phase_ == Phase::Done) return;
+  double dt = next_dt();
+  const double left = phase_time_left();
+  const bool last = dt >= left;
+  if (last) dt = left;
+  dt_ = dt;
+  Particles& p = particles_;
+  const std::size_t n = p.size();
+  const double half = 0.5 * dt;
+  for (std::size_t k = 0; k < n; ++k) {  // I1: half kick and drift
+    p.vx[k] += p.fx[k] * p.inv_mass[k] * half;
+    p.vy[k] += p.fy[k] * p.inv_mass[k] * half;
+    p.vz[k] += p.fz[k] * p.inv_mass[k] * half;
+    p.wx[k] += p.tx[k] * p.inv_inertia[k] * half;
+    p.wy[k] += p.ty[k] * p.inv_inertia[k] * half;
+    p.wz[k] += p.tz[k] * p.inv_inertia[k] * half;
+    p.x[k] += p.vx[k] * dt;
+    p.y[k] += p.vy[k] * dt;
+    p.z[k] += p.vz[k] * dt;
+  }
+  if (phase_ == Phase::Growth) {
+    // G3: a <- a exp(g_r dt); the last step lands on nu_max exactly.
+    const double nu_max = config_.growth.target_volume_fraction;
+    const double f = last ? std::cbrt(nu_max / volume_fraction_) : std::exp(config_.growth.rate * dt);
+    const double rho = config_.system.density;
+    for (std::size_t k = 0; k < n; ++k) p.set_radius(k, p.radius[k] * f, rho);
+    min_radius_ *= f;
+    volume_fraction_ = last ? nu_max : volume_fraction_ * f * f * f;
+  }
+  if (pairs_.needs_rebuild(p)) rebuild_pairs();
+  compute_forces(dt);
+  double check = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {  // I1: second half kick
+    p.vx[k] += p.fx[k] * p.inv_mass[k] * half;
+    p.vy[k] += p.fy[k] * p.inv_mass[k] * half;
+    p.vz[k] += p.fz[k] * p.inv_mass[k] * half;
+    p.wx[k] += p.tx[k] * p.inv_inertia[k] * half;
+    p.wy[k] += p.ty[k] * p.inv_inertia[k] * half;
+    p.wz[k] += p.tz[k] * p.inv_inertia[k] * half;
+    check += p.vx[k] + p.vy[k] + p.vz[k] + p.wx[k] + p.wy[k] + p.wz[k];
+  }
+  time_ += dt;
+  ++steps_;
+  if (!std::isfinite(check)) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const double s = p.x[k] + p.y[k] + p.z[k] + p.vx[k] + p.vy[k] + p.vz[k] + p.wx[k] + p.wy[k] + p.wz[k];
+      if (!std::isfinite(s))
+        throw NumericalError(fmt::format("step {}: particle {} has a non-finite position or velocity (t = {:.9g})",
+                                         steps_, p.id[k], time_));
+    }
+    throw NumericalError(fmt::format("step {}: non-finite velocities (t = {:.9g})", steps_, time_));
+  }
+  if (last) advance_phase();
+}
+
+void Simulation::refresh() {
+  rebuild_pairs();
+  compute_forces(0.0);
+}
+
+void Simulation::reorder(const std::vector<std::int32_t>& order) {
+  particles_.permute(order);
+  rebuild_pairs();
+}
+
+Sample Simulation::sample() const {
+  const Particles& p = particles_;
+  const std::size_t n = p.size();
+  const double L = config_.system.box_length;
+  const double volume = L * L * L;
+  Sample s;
+  s.time = time_;
+  s.step = steps_;
+  s.phase = phase_;
+  s.dt = dt_ > 0.0 ? dt_ : next_dt();
+  double sum_r = 0, sum_v = 0, m_total = 0, mvx = 0, mvy = 0, mvz = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    sum_r += p.radius[k];
+    sum_v += 4.0 / 3.0 * kPi * p.radius[k] * p.radius[k] * p.radius[k];
+    m_total += p.mass[k];
+    mvx += p.mass[k] * p.vx[k];
+    mvy += p.mass[k] * p.vy[k];
+    mvz += p.mass[k] * p.vz[k];
+  }
+  s.radius = sum_r / static_cast<double>(n);
+  s.volume_fraction = sum_v / volume;
+  s.void_ratio = 1.0 / s.volume_fraction - 1.0;
+  const double mean_v[3] = {mvx / m_total, mvy / m_total, mvz / m_total};
+  const double spacing = lattice_spacing();
+  const auto side = config_.system.n_per_side;
+  double disp_sq = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double u[3] = {p.vx[k] - mean_v[0], p.vy[k] - mean_v[1], p.vz[k] - mean_v[2]};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) s.stress_kinetic[static_cast<std::size_t>(3 * a + b)] += p.mass[k] * u[a] * u[b];
+    s.kinetic_energy += 0.5 * p.mass[k] * (p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);
+    s.rotational_energy += 0.5 / p.inv_inertia[k] * (p.wx[k] * p.wx[k] + p.wy[k] * p.wy[k] + p.wz[k] * p.wz[k]);
+    const std::int64_t id = p.id[k];
+    const double site[3] = {(static_cast<double>(id % side) + 0.5) * spacing,
+                            (static_cast<double>((id / side) % side) + 0.5) * spacing,
+                            (static_cast<double>(id / (side * side)) + 0.5) * spacing};
+    const double d[3] = {p.x[k] - site[0], p.y[k] - site[1], p.z[k] - site[2]};
+    disp_sq += d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  }
+  s.displacement_rms = std::sqrt(disp_sq / static_cast<double>(n)) / spacing;
+
+  // Contacts: P1 static part, Z, Z*, overlap and branch statistics.
+  auto results = const_cast<PairResults&>(results_).view();
+  kernels::reference::stress_sum(p.view(), pairs_.view(), results, 0, pairs_.size(), L, s.stress_static.data());
+  std::vector<std::int32_t> contacts_of(n, 0);
+  const auto& pi = pairs_.first();
+  const auto& pj = pairs_.second();
+  double overlap_sum = 0;
+  std::int64_t sliding = 0, rolling = 0, torsion = 0, adhesive = 0;
+  for (std::size_t q = 0; q < pairs_.size(); ++q) {
+    const auto flags = results_.flags[q];
+    if (!(flags & kernels::kTouching)) continue;
+    const auto i = static_cast<std::size_t>(pi[q]), j = static_cast<std::size_t>(pj[q]);
+    ++s.contacts;
+    ++contacts_of[i];
+    ++contacts_of[j];
+    const double d_ij = 2.0 * p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+    const double rel = results_.overlap[q] / d_ij;
+    overlap_sum += rel;
+    s.overlap_max = std::max(s.overlap_max, rel);
+    sliding += (flags & kernels::kSliding) ? 1 : 0;
+    rolling += (flags & kernels::kRollingLimit) ? 1 : 0;
+    torsion += (flags & kernels::kTorsionLimit) ? 1 : 0;
+    adhesive += (flags & kernels::kAdhesive) ? 1 : 0;
+  }
+  // Z*: rattlers have fewer than 4 contacts (one pass, model.md section 4).
+  std::int64_t contacts_between = 0;
+  for (std::size_t q = 0; q < pairs_.size(); ++q) {
+    if (!(results_.flags[q] & kernels::kTouching)) continue;
+    if (contacts_of[static_cast<std::size_t>(pi[q])] >= 4 && contacts_of[static_cast<std::size_t>(pj[q])] >= 4)
+      ++contacts_between;
+  }
+  for (std::size_t k = 0; k < n; ++k) s.nonrattlers += contacts_of[k] >= 4 ? 1 : 0;
+  s.coordination = 2.0 * static_cast<double>(s.contacts) / static_cast<double>(n);
+  s.coordination_nonrattler =
+      s.nonrattlers > 0 ? 2.0 * static_cast<double>(contacts_between) / static_cast<double>(s.nonrattlers) : 0.0;
+  if (s.contacts > 0) {
+    const double c = static_cast<double>(s.contacts);
+    s.overlap_mean = overlap_sum / c;
+    s.fraction_sliding = static_cast<double>(sliding) / c;
+    s.fraction_rolling_limit = static_cast<double>(rolling) / c;
+    s.fraction_torsion_limit = static_cast<double>(torsion) / c;
+    s.fraction_adhesive = static_cast<double>(adhesive) / c;
+  }
+  for (std::size_t a = 0; a < 9; ++a) {
+    s.stress_static[a] /= volume;
+    s.stress_kinetic[a] /= volume;
+    s.stress[a] = s.stress_static[a] + s.stress_kinetic[a];
+  }
+  s.pressure_static = (s.stress_static[0] + s.stress_static[4] + s.stress_static[8]) / 3.0;
+  s.pressure_kinetic = (s.stress_kinetic[0] + s.stress_kinetic[4] + s.stress_kinetic[8]) / 3.0;
+  s.pressure = s.pressure_static + s.pressure_kinetic;
+  s.pressure_dimensionless = s.pressure * 2.0 * s.radius / config_.contact.normal.k1;  // P3
+  return s;
+}
+
+}  // namespace swell

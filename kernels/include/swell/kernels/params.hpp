@@ -1,0 +1,46 @@
+#pragma once
+// Parameters of the contact law (model.md sections 1-3). Constant over a run; per-contact
+// state lives in the history arrays. Units: code units (time 1 us, length 10 mm, mass 1 mg).
+
+namespace swell::kernels {
+
+struct NormalParams {
+  double k2_hat = 100.0;  // maximal elastic stiffness k
+  double k1 = 20.0;       // plastic loading stiffness
+  double kc = 100.0;      // adhesion stiffness
+  double phi_f = 0.05;    // plasticity range
+  double gamma = 2e-4;    // normal viscosity gamma_n
+};
+
+// One of the three tangential modes (sliding, rolling, torsion): S1-S6.
+struct TangentialParams {
+  double k = 20.0;          // spring stiffness k_X
+  double gamma = 5e-5;      // viscosity gamma_X
+  double mu_static = 1.0;   // static Coulomb coefficient
+  double mu_dynamic = 1.0;  // dynamic Coulomb coefficient
+};
+
+// Lever L in K3, K4, Q2, Q3.
+enum class Lever { EffectiveDiameter, HalfEffectiveDiameter };
+// Normal force that scales the Coulomb limits (S3).
+enum class CoulombNormalForce { AdhesionCorrected, Absolute };
+
+struct ContactParams {
+  NormalParams normal;
+  TangentialParams sliding;
+  TangentialParams rolling;
+  TangentialParams torsion;
+  Lever lever = Lever::EffectiveDiameter;
+  CoulombNormalForce coulomb = CoulombNormalForce::AdhesionCorrected;
+};
+
+// Bits of a contact's status word (per pair, written by every kernel).
+enum ContactFlag : unsigned char {
+  kTouching = 1,        // delta > 0
+  kSliding = 2,         // sliding spring at the dynamic Coulomb limit (S6)
+  kRollingLimit = 4,    // rolling spring at the limit
+  kTorsionLimit = 8,    // torsion spring at the limit
+  kAdhesive = 16,       // f_n < 0
+};
+
+}  // namespace swell::kernels

@@ -16,6 +16,9 @@ option(SWELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(xsimd REQUIRED)
+# Debian's xsimd 8 target names xtl as a link dependency although it is header-only and we do not
+# use its xtl complex support; drop it rather than pull in another package.
+set_target_properties(xsimd PROPERTIES INTERFACE_LINK_LIBRARIES "")
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)

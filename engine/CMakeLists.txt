@@ -4,7 +4,10 @@ add_library(swell_engine
   src/contact_table.cpp
   src/pair_list.cpp
   src/particles.cpp
+  src/hdf5_file.cpp
   src/random.cpp
+  src/run_output.cpp
+  src/runner.cpp
   src/simulation.cpp
   src/stability.cpp
 )
@@ -12,3 +15,5 @@ add_library(swell::engine ALIAS swell_engine)
 target_include_directories(swell_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swell_engine PUBLIC swell::kernels fmt::fmt PRIVATE tomlplusplus::tomlplusplus swell_warnings)
+target_include_directories(swell_engine PUBLIC ${HDF5_INCLUDE_DIRS})
+target_link_libraries(swell_engine PUBLIC ${HDF5_C_LIBRARIES})

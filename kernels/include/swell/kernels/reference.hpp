@@ -2,6 +2,7 @@
 // The oracle: the contact law written plainly from model.md, one contact at a time, with Eigen
 // 3-vectors and ordinary ifs. Slow on purpose; every faster kernel is tested against it.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstddef>
 
 #include "swell/kernels/arrays.hpp"

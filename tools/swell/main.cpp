@@ -1,0 +1,43 @@
+// The swell command line: `swell run CONFIG.toml ...` and `swell info OUT.h5`.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "info_command.hpp"
+#include "run_command.hpp"
+#include "swell/engine/config.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"swell: DEM swelling-pressure test of cohesive, frictional, rough, elasto-plastic spheres"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("swell ") + swell::kVersionString);
+
+  swell::cli::RunArgs run;
+  CLI::App* run_cmd = app.add_subcommand("run", "run a swelling case and write its HDF5 result");
+  run_cmd->add_option("config", run.config, "config file (TOML; keys in docs/config.md)")->required();
+  run_cmd->add_option("-o,--output", run.output, "output HDF5 file (default: CONFIG stem + .h5)");
+  run_cmd->add_option("--set", run.overrides, "override a config key: section.key=value (repeatable)");
+  run_cmd->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
+  run_cmd->add_option("--kernel", run.kernel, "contact kernel: reference")->default_val("reference");
+  run_cmd->add_flag("--quiet", run.quiet, "no progress reports on stderr");
+  run_cmd->add_flag("--force", run.force, "overwrite an existing output file");
+
+  std::string info_file;
+  CLI::App* info_cmd = app.add_subcommand("info", "print the parameters and summary of a run's HDF5 file");
+  info_cmd->add_option("file", info_file, "HDF5 file written by swell run")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (*run_cmd) return swell::cli::run_command(run);
+  if (*info_cmd) return swell::cli::info_command(info_file);
+  return 2;
+}

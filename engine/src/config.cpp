@@ -185,7 +185,7 @@ const std::vector<Field>& fields() {
     {
       Field f;
       f.info = {"contact", "coulomb_normal_force", "",
-                "normal force of the Coulomb limits (S3): adhesion_corrected, max(0, f_n + kc delta), or absolute, |f_n|"};
+                "normal force of the Coulomb limits (S3): adhesion_corrected, max(0, f_n + kc delta), or absolute, abs(f_n)"};
       f.kind = Kind::Text;
       f.choices = {"adhesion_corrected", "absolute"};
       f.get = [](const Config& c) {

@@ -43,6 +43,7 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
   auto record = [&](const Sample& s) {
     result.last = s;
     if (output) output->append(s);
+    if (options.on_sample) options.on_sample(s);
   };
   record(sim.sample());
   double next_sample = sim.time() + interval;

@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
   CLI::App* info_cmd = app.add_subcommand("info", "print the parameters and summary of a run's HDF5 file");
   info_cmd->add_option("file", info_file, "HDF5 file written by swell run")->required();
 
+  CLI::App* keys_cmd = app.add_subcommand("keys", "print every config key with default and unit (Markdown)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -39,5 +41,9 @@ int main(int argc, char** argv) {
   }
   if (*run_cmd) return swell::cli::run_command(run);
   if (*info_cmd) return swell::cli::info_command(info_file);
+  if (*keys_cmd) {
+    std::printf("%s", swell::cli::keys_markdown().c_str());
+    return 0;
+  }
   return 2;
 }

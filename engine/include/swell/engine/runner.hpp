@@ -25,6 +25,7 @@ struct RunOptions {
   const std::atomic<int>* stop_signal = nullptr;  // non-zero: finish the sample, close, return
   double progress_interval = 3.0;                 // wall seconds between progress reports
   std::function<void(const Progress&)> on_progress;
+  std::function<void(const Sample&)> on_sample;  // every recorded sample, for embedding programs
 };
 
 struct RunResult {

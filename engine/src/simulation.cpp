@@ -200,7 +200,9 @@ void Simulation::step() {
   if (phase_ == Phase::Growth) {
     // G3: a <- a exp(g_r dt); the last step lands on nu_max exactly.
     const double nu_max = config_.growth.target_volume_fraction;
-    const double f = last ? std::cbrt(nu_max / volume_fraction_) : std::exp(config_.growth.rate * dt);
+    // The last factor is taken from the actual radii, not the tracked nu, so that the volume
+    // fraction of the final radii is nu_max to round-off rather than to the accumulated error.
+    const double f = last ? std::cbrt(nu_max / actual_volume_fraction()) : std::exp(config_.growth.rate * dt);
     const double rho = config_.system.density;
     for (std::size_t k = 0; k < n; ++k) p.set_radius(k, p.radius[k] * f, rho);
     min_radius_ *= f;
@@ -232,6 +234,12 @@ void Simulation::step() {
   if (last) advance_phase();
 }
 
+double Simulation::actual_volume_fraction() const {
+  double sum = 0.0;
+  for (double r : particles_.radius) sum += r * r * r;
+  return 4.0 / 3.0 * kPi * sum / std::pow(config_.system.box_length, 3);
+}
+
 void Simulation::refresh() {
   rebuild_pairs();
   compute_forces(0.0);
@@ -252,17 +260,16 @@ Sample Simulation::sample() const {
   s.step = steps_;
   s.phase = phase_;
   s.dt = dt_ > 0.0 ? dt_ : next_dt();
-  double sum_r = 0, sum_v = 0, m_total = 0, mvx = 0, mvy = 0, mvz = 0;
+  double sum_r = 0, m_total = 0, mvx = 0, mvy = 0, mvz = 0;
   for (std::size_t k = 0; k < n; ++k) {
     sum_r += p.radius[k];
-    sum_v += 4.0 / 3.0 * kPi * p.radius[k] * p.radius[k] * p.radius[k];
     m_total += p.mass[k];
     mvx += p.mass[k] * p.vx[k];
     mvy += p.mass[k] * p.vy[k];
     mvz += p.mass[k] * p.vz[k];
   }
   s.radius = sum_r / static_cast<double>(n);
-  s.volume_fraction = sum_v / volume;
+  s.volume_fraction = actual_volume_fraction();
   s.void_ratio = 1.0 / s.volume_fraction - 1.0;
   const double mean_v[3] = {mvx / m_total, mvy / m_total, mvz / m_total};
   const double spacing = lattice_spacing();

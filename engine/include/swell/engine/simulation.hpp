@@ -34,7 +34,8 @@ class Simulation {
   std::int64_t step_count() const { return steps_; }
   double dt() const { return dt_; }           // of the last step taken
   double next_dt() const;                     // of the next step, before protocol shortening
-  double volume_fraction() const { return volume_fraction_; }
+  double volume_fraction() const { return volume_fraction_; }  // tracked: nu0 prod exp(3 g_r dt)
+  double actual_volume_fraction() const;                        // from the current radii
   double phase_time_left() const;             // simulated time until the current phase ends
 
   // One velocity-Verlet step; the last step of a phase is shortened to end it exactly.

@@ -1,0 +1,181 @@
+// The swell program as a user meets it: exit codes, messages, files never half-written or
+// overwritten, interruption by signals, and `swell info`.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "swell/engine/hdf5_file.hpp"
+
+extern char** environ;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Outcome {
+  int code;
+  std::string out, err;
+};
+
+fs::path scratch() {
+  fs::path dir = fs::temp_directory_path() / ("swell_cli_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Runs swell with arguments; returns exit code and both streams.
+Outcome run_swell(const std::vector<std::string>& args) {
+  const fs::path dir = scratch();
+  std::string cmd = std::string("'") + SWELL_BINARY + "'";
+  for (const auto& a : args) cmd += " '" + a + "'";
+  cmd += " >'" + (dir / "out.txt").string() + "' 2>'" + (dir / "err.txt").string() + "'";
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_all(dir / "out.txt"), read_all(dir / "err.txt")};
+}
+
+std::string write_config(const std::string& name, const std::string& text) {
+  const fs::path p = scratch() / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+const char* kTiny =
+    "[system]\nn_per_side = 3\nbox_length = 0.00625\n[growth]\ntarget_volume_fraction = 0.07\n"
+    "[output]\ninterval = 0.002\n";
+
+}  // namespace
+
+TEST(Cli, RunWritesFileAndPrintsSummary) {
+  const std::string cfg = write_config("tiny.toml", kTiny);
+  const std::string out = (scratch() / "tiny.h5").string();
+  fs::remove(out);
+  const Outcome r = run_swell({"run", cfg, "-o", out, "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* key : {"status      completed", "nu          0.070000", "steps", "wall time", "Z*"})
+    EXPECT_THAT(r.out, HasSubstr(key));
+  EXPECT_TRUE(fs::exists(out));
+  const Outcome info = run_swell({"info", out});
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_THAT(info.out, HasSubstr("normal.k1"));
+  EXPECT_THAT(info.out, HasSubstr("status"));
+  EXPECT_THAT(info.out, HasSubstr("completed"));
+  EXPECT_THAT(info.out, HasSubstr("samples in /series"));
+}
+
+TEST(Cli, ExistingOutputIsNeverOverwrittenWithoutForce) {
+  const std::string cfg = write_config("tiny.toml", kTiny);
+  const std::string out = (scratch() / "keep.h5").string();
+  std::ofstream(out) << "precious";
+  const Outcome r = run_swell({"run", cfg, "-o", out, "--quiet"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("exists"));
+  EXPECT_THAT(r.err, HasSubstr("--force"));
+  EXPECT_EQ(read_all(out), "precious");
+  const Outcome forced = run_swell({"run", cfg, "-o", out, "--quiet", "--force"});
+  EXPECT_EQ(forced.code, 0) << forced.err;
+  EXPECT_NE(read_all(out), "precious");
+}
+
+TEST(Cli, RefusedRunWritesNoFile) {
+  const std::string cfg = write_config("bad.toml", std::string(kTiny) + "[normal]\nk1 = 500.0\n");
+  const std::string out = (scratch() / "refused.h5").string();
+  fs::remove(out);
+  const Outcome r = run_swell({"run", cfg, "-o", out, "--quiet"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("normal.k1 = 500"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, UnknownKeyAndBadSetAreRejectedByName) {
+  const std::string cfg = write_config("tiny.toml", kTiny);
+  const std::string out = (scratch() / "never.h5").string();
+  fs::remove(out);
+  Outcome r = run_swell({"run", cfg, "-o", out, "--set", "normal.stiffness=3"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("unknown key 'normal.stiffness'"));
+  r = run_swell({"run", cfg, "-o", out, "--set", "growth.rate=-1"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("growth.rate = -1 is out of range: must be > 0"));
+  r = run_swell({"run", cfg, "-o", out, "--set", "nonsense"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("expected section.key=value"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, MissingConfigFileIsReported) {
+  const Outcome r = run_swell({"run", "/nonexistent/dir/case.toml", "-o", (scratch() / "x.h5").string()});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("cannot read config file '/nonexistent/dir/case.toml'"));
+}
+
+TEST(Cli, InfoRejectsNonSwellFiles) {
+  const std::string junk = write_config("junk.h5", "not hdf5 at all");
+  Outcome r = run_swell({"info", junk});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("is not a readable HDF5 file"));
+  r = run_swell({"info", (scratch() / "missing.h5").string()});
+  EXPECT_EQ(r.code, 2);
+}
+
+// SIGINT and SIGTERM finish the current sample, close the file and exit with 128 + signal.
+class CliSignal : public ::testing::TestWithParam<int> {};
+
+TEST_P(CliSignal, InterruptedRunLeavesAReadableFile) {
+  const int sig = GetParam();
+  // A long case: growth to 0.5 takes minutes; we stop it after a few samples.
+  const std::string cfg = write_config(
+      "long.toml", "[system]\nn_per_side = 4\nbox_length = 0.008333333333333333\n[growth]\n"
+                   "target_volume_fraction = 0.5\n[output]\ninterval = 0.001\n");
+  const std::string out = (scratch() / ("signal" + std::to_string(sig) + ".h5")).string();
+  fs::remove(out);
+  std::vector<std::string> args = {SWELL_BINARY, "run", cfg, "-o", out, "--quiet"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid;
+  posix_spawn_file_actions_t quiet;
+  posix_spawn_file_actions_init(&quiet);
+  posix_spawn_file_actions_addopen(&quiet, 1, "/dev/null", O_WRONLY, 0);
+  ASSERT_EQ(posix_spawn(&pid, SWELL_BINARY, &quiet, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&quiet);
+  // Wait until some samples are on disk.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_EQ(kill(pid, sig), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
+  swell::h5::Handle file = swell::h5::open_file(out);
+  swell::h5::Handle summary = swell::h5::open_group(file.get(), "summary");
+  EXPECT_EQ(swell::h5::read_attribute_string(summary.get(), "status"), "interrupted");
+  const auto time = swell::h5::read_dataset_double(file.get(), "series/time");
+  EXPECT_GT(time.size(), 1u);
+  swell::h5::Handle final_group = swell::h5::open_group(file.get(), "final");
+  EXPECT_EQ(swell::h5::read_attribute_double(final_group.get(), "time"), time.back());
+}
+
+INSTANTIATE_TEST_SUITE_P(Signals, CliSignal, ::testing::Values(SIGINT, SIGTERM));
+
+TEST(Cli, ConfigKeyDocumentationMatchesTheProgram) {
+  const Outcome r = run_swell({"keys"});
+  ASSERT_EQ(r.code, 0);
+  EXPECT_EQ(r.out, read_all(fs::path(SWELL_SOURCE_DIR) / "docs" / "config.md"))
+      << "docs/config.md is stale: regenerate it with `swell keys > docs/config.md`";
+}

@@ -4,14 +4,15 @@ include(GoogleTest)
 # swell_test(NAME LABEL SOURCES...): one GoogleTest program, its tests registered with a label.
 function(swell_test name label)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE swell::engine swell::kernels GTest::gtest GTest::gtest_main swell_warnings)
+  target_link_libraries(${name} PRIVATE swell::engine swell::kernels GTest::gmock GTest::gtest GTest::gtest_main
+    swell_warnings)
   target_compile_definitions(${name} PRIVATE
     SWELL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     SWELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(TARGET swell)
     target_compile_definitions(${name} PRIVATE SWELL_BINARY="$<TARGET_FILE:swell>")
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT 1800 DISCOVERY_TIMEOUT 60)
 endfunction()
 
 swell_test(test_contact_law physics test_contact_law.cpp)
@@ -19,3 +20,6 @@ swell_test(test_reference_traces physics test_reference_traces.cpp)
 swell_test(test_neighbors unit test_neighbors.cpp)
 swell_test(test_dynamics physics test_dynamics.cpp)
 swell_test(test_config unit test_config.cpp)
+swell_test(test_output unit test_output.cpp)
+swell_test(test_cli unit test_cli.cpp)
+swell_test(test_long_run long test_long_run.cpp)

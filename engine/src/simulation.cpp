@@ -7,6 +7,7 @@
 
 #include "swell/engine/random.hpp"
 #include "swell/engine/stability.hpp"
+#include "swell/kernels/contact_loop.hpp"
 #include "swell/kernels/reference.hpp"
 
 namespace swell {
@@ -26,7 +27,23 @@ const char* phase_name(Phase phase) {
 
 KernelKind parse_kernel_kind(const std::string& name) {
   if (name == "reference") return KernelKind::Reference;
-  throw ConfigError(fmt::format("--kernel {}: unknown kernel (expected: reference)", name));
+  if (name == "simd") return KernelKind::Simd;
+  if (name == "simd-avx2" && kernels::simd_available(kernels::SimdArch::Avx2)) return KernelKind::SimdAvx2;
+  if (name == "simd-avx512" && kernels::simd_available(kernels::SimdArch::Avx512)) return KernelKind::SimdAvx512;
+  std::string allowed = "reference, simd";
+  if (kernels::simd_available(kernels::SimdArch::Avx2)) allowed += ", simd-avx2";
+  if (kernels::simd_available(kernels::SimdArch::Avx512)) allowed += ", simd-avx512";
+  throw ConfigError(fmt::format("--kernel {}: unknown or not compiled in (this build has: {})", name, allowed));
+}
+
+const char* kernel_name(KernelKind kind) {
+  switch (kind) {
+    case KernelKind::Reference: return "reference";
+    case KernelKind::Simd: return "simd";
+    case KernelKind::SimdAvx2: return "simd-avx2";
+    case KernelKind::SimdAvx512: return "simd-avx512";
+  }
+  return "?";
 }
 
 Simulation::Simulation(Config config, KernelKind kernel) : config_(std::move(config)), kernel_(kernel) {
@@ -120,8 +137,16 @@ void Simulation::compute_forces(double dt) {
   }
   const std::size_t m = pairs_.size();
   if (m == 0) return;
-  kernels::reference::contact_loop(p.view(), pairs_.view(), history_.view(), results_.view(), 0, m,
-                                   config_.system.box_length, config_.contact, dt);
+  if (kernel_ == KernelKind::Reference) {
+    kernels::reference::contact_loop(p.view(), pairs_.view(), history_.view(), results_.view(), 0, m,
+                                     config_.system.box_length, config_.contact, dt);
+  } else {
+    const kernels::SimdArch arch = kernel_ == KernelKind::SimdAvx2     ? kernels::SimdArch::Avx2
+                                   : kernel_ == KernelKind::SimdAvx512 ? kernels::SimdArch::Avx512
+                                                                       : kernels::SimdArch::Best;
+    kernels::contact_loop_simd(arch, p.view(), pairs_.view(), history_.view(), results_.view(), 0, m,
+                               config_.system.box_length, config_.contact, dt);
+  }
   // Add the per-pair results in pair order: the sum does not depend on how pairs were computed.
   const auto& pi = pairs_.first();
   const auto& pj = pairs_.second();

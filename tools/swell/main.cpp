@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   run_cmd->add_option("-o,--output", run.output, "output HDF5 file (default: CONFIG stem + .h5)");
   run_cmd->add_option("--set", run.overrides, "override a config key: section.key=value (repeatable)");
   run_cmd->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
-  run_cmd->add_option("--kernel", run.kernel, "contact kernel: reference")->default_val("reference");
+  run_cmd->add_option("--kernel", run.kernel, "contact kernel: simd (default), reference, simd-avx2, simd-avx512")
+      ->default_val("simd");
   run_cmd->add_flag("--quiet", run.quiet, "no progress reports on stderr");
   run_cmd->add_flag("--force", run.force, "overwrite an existing output file");
 

@@ -9,7 +9,7 @@ extern const char* const kVersionString;
 namespace swell::cli {
 
 struct RunArgs {
-  std::string config, output, kernel = "reference";
+  std::string config, output, kernel = "simd";
   std::vector<std::string> overrides;
   int threads = 0;
   bool quiet = false, force = false;

@@ -20,12 +20,17 @@ class NumericalError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class KernelKind { Reference };
+// reference: the plain scalar oracle; simd: the template law on the widest batch compiled in;
+// simd-avx2, simd-avx512: a fixed batch width (where compiled in).
+enum class KernelKind { Reference, Simd, SimdAvx2, SimdAvx512 };
 KernelKind parse_kernel_kind(const std::string& name);  // throws ConfigError
+const char* kernel_name(KernelKind kind);
 
 class Simulation {
  public:
-  explicit Simulation(Config config, KernelKind kernel = KernelKind::Reference);
+  explicit Simulation(Config config, KernelKind kernel = KernelKind::Simd);
+  KernelKind kernel() const { return kernel_; }
+  void set_kernel(KernelKind kernel) { kernel_ = kernel; }
 
   const Config& config() const { return config_; }
   Phase phase() const { return phase_; }

@@ -1,0 +1,72 @@
+#pragma once
+// The whole contact law for any lane type, composed in a fixed order: geometry, normal force,
+// Coulomb scale, sliding, rolling, torsion, torques (model.md sections 1-2). Lanes that do not
+// touch get zero output and a reset history (N8).
+#include "swell/kernels/geometry.hpp"
+#include "swell/kernels/normal.hpp"
+#include "swell/kernels/params.hpp"
+#include "swell/kernels/tangential.hpp"
+
+namespace swell::kernels {
+
+template <class T>
+struct HistoryLanes {
+  T max_overlap;
+  lanes::Vec3<T> sliding, rolling, torsion;
+};
+
+template <class T>
+struct ContactLanes {
+  T overlap, normal_force;
+  lanes::Vec3<T> force_i, torque_i, torque_j;
+  decltype(T() < T()) touching, sliding, rolling_limit, torsion_limit, adhesive;
+};
+
+template <class T>
+ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const BodyLanes<T>& bi, const BodyLanes<T>& bj,
+                            HistoryLanes<T>& h, const ContactParams& params, const T& dt) {
+  using lanes::cross;
+  using lanes::select;
+  using V = lanes::Vec3<T>;
+  const Geometry<T> g = contact_geometry(branch, bi.radius, bj.radius, params.lever);
+  const RelativeVelocities<T> v = relative_velocities(g, bi, bj);
+  const V& n = g.normal;
+  ContactLanes<T> r;
+  r.overlap = g.overlap;
+  r.touching = g.overlap > T(0.0);
+
+  T max_overlap = h.max_overlap;
+  const T f_n = normal_force(g.overlap, g.d_ij, v.normal, max_overlap, params.normal);
+  const T coulomb = params.coulomb == CoulombNormalForce::AdhesionCorrected
+                        ? lanes::max(T(0.0), f_n + T(params.normal.kc) * g.overlap)
+                        : lanes::abs(f_n);  // S3
+
+  V sliding = rotate_tangential(h.sliding, n) + v.sliding * dt;
+  const ModeLanes<T> slide = spring_dashpot_coulomb(sliding, v.sliding, params.sliding, coulomb);
+  V rolling = rotate_tangential(h.rolling, n) + v.rolling * dt;
+  const ModeLanes<T> roll = spring_dashpot_coulomb(rolling, v.rolling, params.rolling, coulomb);
+  V torsion = integrate_torsion(h.torsion, n, v.torsion, dt);
+  const ModeLanes<T> twist = spring_dashpot_coulomb(torsion, v.torsion, params.torsion, coulomb);
+
+  const V force = f_n * n + slide.force;                                                        // N7, Q1
+  const V torque_i = -g.lever_i * cross(n, slide.force) + g.lever * cross(n, roll.force) + g.lever * twist.force;
+  const V torque_j = -g.lever_j * cross(n, slide.force) - g.lever * cross(n, roll.force) - g.lever * twist.force;
+
+  const T zero(0.0);
+  const V zero3{zero, zero, zero};
+  r.normal_force = select(r.touching, f_n, zero);
+  r.force_i = select(r.touching, force, zero3);
+  r.torque_i = select(r.touching, torque_i, zero3);
+  r.torque_j = select(r.touching, torque_j, zero3);
+  h.max_overlap = select(r.touching, max_overlap, zero);  // N8: history ends with the contact
+  h.sliding = select(r.touching, sliding, zero3);
+  h.rolling = select(r.touching, rolling, zero3);
+  h.torsion = select(r.touching, torsion, zero3);
+  r.sliding = lanes::both(r.touching, slide.at_limit);
+  r.rolling_limit = lanes::both(r.touching, roll.at_limit);
+  r.torsion_limit = lanes::both(r.touching, twist.at_limit);
+  r.adhesive = lanes::both(r.touching, f_n < zero);
+  return r;
+}
+
+}  // namespace swell::kernels

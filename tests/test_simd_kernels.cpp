@@ -1,0 +1,213 @@
+// The template law (SIMD batches and the scalar remainder) against the plain reference:
+// random contacts that reach every branch, and a dense-packing trajectory.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "swell/engine/config.hpp"
+#include "swell/engine/simulation.hpp"
+#include "swell/kernels/contact_loop.hpp"
+#include "swell/kernels/reference.hpp"
+
+using namespace swell;
+using namespace swell::kernels;
+
+namespace {
+
+struct Arrays {
+  std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, r;
+  std::vector<std::int32_t> i, j;
+  std::vector<double> h[10];
+  std::vector<double> out[11];
+  std::vector<std::uint8_t> flags;
+  ParticleView particles() const {
+    return {x.data(), y.data(), z.data(), vx.data(), vy.data(), vz.data(), wx.data(), wy.data(), wz.data(), r.data()};
+  }
+  PairView pairs() const { return {i.data(), j.data()}; }
+  HistoryView history() {
+    return {h[0].data(), h[1].data(), h[2].data(), h[3].data(), h[4].data(),
+            h[5].data(), h[6].data(), h[7].data(), h[8].data(), h[9].data()};
+  }
+  PairResultView results() {
+    return {out[0].data(), out[1].data(), out[2].data(), out[3].data(),  out[4].data(), out[5].data(),
+            out[6].data(), out[7].data(), out[8].data(), out[9].data(), out[10].data(), flags.data()};
+  }
+};
+
+// Pairs of their own two particles each, in a box of side 1 (some across the boundary),
+// with overlaps, histories and velocities drawn so that every branch of the law occurs.
+Arrays random_contacts(std::size_t m, const ContactParams& p, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto sym = [&] { return 2.0 * u(rng) - 1.0; };
+  Arrays a;
+  for (auto* v : {&a.x, &a.y, &a.z, &a.vx, &a.vy, &a.vz, &a.wx, &a.wy, &a.wz, &a.r}) v->resize(2 * m);
+  for (auto& v : a.h) v.resize(m);
+  for (auto& v : a.out) v.resize(m);
+  a.flags.resize(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t i = 2 * k, j = 2 * k + 1;
+    a.i.push_back(static_cast<std::int32_t>(i));
+    a.j.push_back(static_cast<std::int32_t>(j));
+    a.r[i] = 1e-3 * (0.8 + 0.4 * u(rng));
+    a.r[j] = 1e-3 * (0.8 + 0.4 * u(rng));
+    const double d_ij = 2 * a.r[i] * a.r[j] / (a.r[i] + a.r[j]);
+    const double delta_star = p.normal.k2_hat / (p.normal.k2_hat - p.normal.k1) * p.normal.phi_f * d_ij;
+    const int kind = static_cast<int>(k % 6);
+    double delta = 0, max_overlap = 0;
+    switch (kind) {
+      case 0: delta = -0.2 * delta_star * u(rng); max_overlap = delta_star * u(rng); break;  // apart
+      case 1: delta = delta_star * u(rng); max_overlap = delta * u(rng); break;              // loading
+      case 2: max_overlap = delta_star * u(rng); delta = max_overlap * u(rng); break;         // unloading / adhesive
+      case 3: delta = delta_star * (1 + u(rng)); max_overlap = delta_star; break;             // beyond delta*
+      case 4: delta = 1e-12 * delta_star * u(rng); max_overlap = 0; break;                    // delta -> 0+
+      default: max_overlap = delta_star * (0.5 + 0.5 * u(rng)); delta = 0.05 * max_overlap * u(rng); break;  // adhesive limit
+    }
+    std::vector<double> n = {sym(), sym(), sym()};
+    const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    const double dist = a.r[i] + a.r[j] - delta;
+    a.x[j] = u(rng), a.y[j] = u(rng), a.z[j] = u(rng);
+    // Every other pair is placed across the periodic boundary (unwrapped coordinates).
+    const double shift = (k % 2) ? 1.0 : 0.0;
+    a.x[i] = a.x[j] + dist * n[0] / nn + shift;
+    a.y[i] = a.y[j] + dist * n[1] / nn - shift;
+    a.z[i] = a.z[j] + dist * n[2] / nn;
+    const double speed = (k % 7 == 0) ? 1.0 : 0.05;  // fast separations give F_N = 0
+    for (auto* v : {&a.vx, &a.vy, &a.vz}) (*v)[i] = speed * sym(), (*v)[j] = speed * sym();
+    for (auto* v : {&a.wx, &a.wy, &a.wz}) (*v)[i] = 50 * sym(), (*v)[j] = 50 * sym();
+    a.h[0][k] = max_overlap;
+    // Springs from tiny (sticking) to large (at the Coulomb limit).
+    const double spring = std::pow(10.0, -9 + 5 * u(rng));
+    for (int c = 1; c < 10; ++c) a.h[static_cast<std::size_t>(c)][k] = spring * sym();
+  }
+  return a;
+}
+
+double rel_diff(double a, double b, double scale) { return std::abs(a - b) / std::max({std::abs(a), std::abs(b), scale}); }
+
+void expect_same(Arrays& ref, Arrays& simd, std::size_t m) {
+  // Scales below which a difference is round-off of a cancellation: per quantity, the largest
+  // magnitude in the set times 1e-3 (components are compared relative to their vector's size).
+  for (std::size_t k = 0; k < m; ++k) {
+    ASSERT_EQ(ref.flags[k], simd.flags[k]) << "pair " << k;
+    for (int v = 0; v < 11; v += (v < 9 ? 3 : 1)) {
+      const int width = v < 9 ? 3 : 1;
+      double scale = 0;
+      for (int c = 0; c < width; ++c) scale = std::max(scale, std::abs(ref.out[static_cast<std::size_t>(v + c)][k]));
+      for (int c = 0; c < width; ++c) {
+        const std::size_t q = static_cast<std::size_t>(v + c);
+        EXPECT_LE(rel_diff(ref.out[q][k], simd.out[q][k], scale * 1e-3 + 1e-300), 1e-12)
+            << "result " << q << " pair " << k << ": " << ref.out[q][k] << " vs " << simd.out[q][k];
+      }
+    }
+    for (int v = 0; v < 10; v += (v == 0 ? 1 : 3)) {
+      const int width = v == 0 ? 1 : 3;
+      double scale = 0;
+      for (int c = 0; c < width; ++c) scale = std::max(scale, std::abs(ref.h[static_cast<std::size_t>(v + c)][k]));
+      for (int c = 0; c < width; ++c) {
+        const std::size_t q = static_cast<std::size_t>(v + c);
+        EXPECT_LE(rel_diff(ref.h[q][k], simd.h[q][k], scale * 1e-3 + 1e-300), 1e-12)
+            << "history " << q << " pair " << k << ": " << ref.h[q][k] << " vs " << simd.h[q][k];
+      }
+    }
+  }
+  // Per-contact stress contributions r_ij (x) F_ij, summed.
+  double s_ref[9] = {}, s_simd[9] = {};
+  reference::stress_sum(ref.particles(), ref.pairs(), ref.results(), 0, m, 1.0, s_ref);
+  reference::stress_sum(simd.particles(), simd.pairs(), simd.results(), 0, m, 1.0, s_simd);
+  double scale = 0;
+  for (double v : s_ref) scale = std::max(scale, std::abs(v));
+  for (int c = 0; c < 9; ++c) EXPECT_LE(std::abs(s_ref[c] - s_simd[c]), 1e-12 * scale);
+}
+
+ContactParams paper_params() {
+  ContactParams p;  // paper defaults, with friction that makes the limits reachable
+  p.sliding.mu_static = 0.5, p.sliding.mu_dynamic = 0.4;
+  p.rolling.mu_static = 0.1, p.rolling.mu_dynamic = 0.08;
+  p.torsion.mu_static = 0.1, p.torsion.mu_dynamic = 0.1;
+  return p;
+}
+
+void compare_arch(SimdArch arch, const ContactParams& p, std::size_t m) {
+  Arrays ref = random_contacts(m, p, 42);
+  Arrays simd = ref;
+  const double dt = 4.5e-6;
+  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, m, 1.0, p, dt);
+  contact_loop_simd(arch, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, m, 1.0, p, dt);
+  // Every branch was reached.
+  int touching = 0, apart = 0, sliding = 0, sticking = 0, rolling = 0, torsion = 0, adhesive = 0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto f = ref.flags[k];
+    (f & kTouching) ? ++touching : ++apart;
+    if (f & kTouching) (f & kSliding) ? ++sliding : ++sticking;
+    rolling += (f & kRollingLimit) ? 1 : 0;
+    torsion += (f & kTorsionLimit) ? 1 : 0;
+    adhesive += (f & kAdhesive) ? 1 : 0;
+  }
+  EXPECT_GT(apart, 0);
+  EXPECT_GT(sliding, 0);
+  EXPECT_GT(sticking, 0);
+  EXPECT_GT(rolling, 0);
+  EXPECT_GT(torsion, 0);
+  EXPECT_GT(adhesive, 0);
+  expect_same(ref, simd, m);
+}
+
+}  // namespace
+
+TEST(SimdKernel, MatchesReferenceOnEveryBranchBestArch) {
+  // 1003 pairs: full batches plus a remainder for every width (2, 4, 8).
+  compare_arch(SimdArch::Best, paper_params(), 1003);
+}
+
+TEST(SimdKernel, MatchesReferenceAvx2AndAvx512) {
+  for (SimdArch arch : {SimdArch::Avx2, SimdArch::Avx512}) {
+    if (!simd_available(arch)) continue;
+    SCOPED_TRACE(simd_name(arch));
+    compare_arch(arch, paper_params(), 1001);
+  }
+}
+
+TEST(SimdKernel, MatchesReferenceWithOptionsAndLinearSpring) {
+  ContactParams p = paper_params();
+  p.lever = Lever::HalfEffectiveDiameter;
+  p.coulomb = CoulombNormalForce::Absolute;
+  compare_arch(SimdArch::Best, p, 517);
+  Arrays ref = random_contacts(99, p, 7);  // geometry drawn with the hysteretic delta*
+  p.normal.k1 = p.normal.k2_hat;            // then evaluated with the N1 linear branch
+  Arrays simd = ref;
+  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, 99, 1.0, p, 1e-6);
+  contact_loop_simd(SimdArch::Best, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, 99, 1.0, p, 1e-6);
+  expect_same(ref, simd, 99);
+}
+
+TEST(SimdKernel, AllKernelsOfTheEngineGiveTheSameSwellingRun) {
+  // A short swelling run with collisions and adhesive clusters: every kernel, same samples
+  // to 1e-9 relative (a few hundred steps of contact dynamics amplify round-off only mildly).
+  const Config c = parse_config("", {"system.n_per_side=4", "system.box_length=0.008333333333333333",
+                                     "growth.target_volume_fraction=0.08"});
+  Simulation ref(c, KernelKind::Reference);
+  std::vector<Simulation> others;
+  for (auto k : {"simd", "simd-avx2", "simd-avx512"}) {
+    try {
+      others.emplace_back(c, parse_kernel_kind(k));
+    } catch (const ConfigError&) {
+    }
+  }
+  while (!ref.finished()) {
+    ref.step();
+    for (auto& s : others) s.step();
+  }
+  const Sample a = ref.sample();
+  ASSERT_GT(a.contacts, 0);
+  for (auto& s : others) {
+    const Sample b = s.sample();
+    EXPECT_EQ(a.step, b.step);
+    EXPECT_EQ(a.contacts, b.contacts);
+    EXPECT_NEAR(a.kinetic_energy, b.kinetic_energy, 1e-9 * a.kinetic_energy);
+    EXPECT_NEAR(a.pressure, b.pressure, 1e-9 * std::abs(a.pressure) + 1e-12);
+  }
+}

@@ -1,0 +1,102 @@
+// Contact-kernel throughput, reference vs template law (SIMD), in contacts per second.
+// Run: build/bench/bench_kernels --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "swell/kernels/contact_loop.hpp"
+#include "swell/kernels/reference.hpp"
+
+using namespace swell::kernels;
+
+namespace {
+
+// m touching pairs of distinct particles with random normals, overlaps up to delta*,
+// velocities and springs: the dense phase's mix of sticking and sliding contacts.
+struct Contacts {
+  std::vector<double> p[10];
+  std::vector<std::int32_t> i, j;
+  std::vector<double> h[10], out[11];
+  std::vector<std::uint8_t> flags;
+  explicit Contacts(std::size_t m) {
+    std::mt19937_64 rng(1);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (auto& v : p) v.resize(2 * m);
+    for (auto& v : h) v.assign(m, 0.0);
+    for (auto& v : out) v.assign(m, 0.0);
+    flags.assign(m, 0);
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t a = 2 * k, b = a + 1;
+      i.push_back(static_cast<std::int32_t>(a));
+      j.push_back(static_cast<std::int32_t>(b));
+      double n[3] = {u(rng), u(rng), u(rng)};
+      const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      const double r = 1e-3, delta = 5e-5 * (0.5 + 0.5 * u(rng));
+      for (int c = 0; c < 3; ++c) {
+        p[c][b] = 0.5 + 0.1 * u(rng);
+        p[c][a] = p[c][b] + (2 * r - delta) * n[c] / nn;
+        p[3 + c][a] = 0.01 * u(rng), p[3 + c][b] = 0.01 * u(rng);
+        p[6 + c][a] = 10 * u(rng), p[6 + c][b] = 10 * u(rng);
+      }
+      p[9][a] = p[9][b] = r;
+      h[0][k] = delta * 1.2;
+      for (int c = 1; c < 10; ++c) h[c][k] = 1e-7 * u(rng);
+    }
+  }
+  ParticleView particles() const {
+    return {p[0].data(), p[1].data(), p[2].data(), p[3].data(), p[4].data(), p[5].data(), p[6].data(), p[7].data(), p[8].data(), p[9].data()};
+  }
+  PairView pairs() const { return {i.data(), j.data()}; }
+  HistoryView history() {
+    return {h[0].data(), h[1].data(), h[2].data(), h[3].data(), h[4].data(), h[5].data(), h[6].data(), h[7].data(), h[8].data(), h[9].data()};
+  }
+  PairResultView results() {
+    return {out[0].data(), out[1].data(), out[2].data(), out[3].data(), out[4].data(), out[5].data(),
+            out[6].data(), out[7].data(), out[8].data(), out[9].data(), out[10].data(), flags.data()};
+  }
+};
+
+ContactParams params() {
+  ContactParams c;
+  c.sliding.mu_static = c.sliding.mu_dynamic = 0.5;
+  return c;
+}
+
+void BM_ReferenceKernel(benchmark::State& state) {
+  const auto m = static_cast<std::size_t>(state.range(0));
+  Contacts c(m);
+  const ContactParams p = params();
+  for (auto _ : state) {
+    reference::contact_loop(c.particles(), c.pairs(), c.history(), c.results(), 0, m, 1.0, p, 1e-7);
+    benchmark::ClobberMemory();
+  }
+  state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_SimdKernel(benchmark::State& state) {
+  const auto m = static_cast<std::size_t>(state.range(0));
+  const auto arch = static_cast<SimdArch>(state.range(1));
+  if (!simd_available(arch)) {
+    state.SkipWithError("architecture not compiled in");
+    return;
+  }
+  Contacts c(m);
+  const ContactParams p = params();
+  for (auto _ : state) {
+    contact_loop_simd(arch, c.particles(), c.pairs(), c.history(), c.results(), 0, m, 1.0, p, 1e-7);
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(simd_name(arch));
+  state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace
+
+BENCHMARK(BM_ReferenceKernel)->Arg(7000);
+BENCHMARK(BM_SimdKernel)
+    ->Args({7000, static_cast<int>(SimdArch::Best)})
+    ->Args({7000, static_cast<int>(SimdArch::Avx2)})
+    ->Args({7000, static_cast<int>(SimdArch::Avx512)});
+BENCHMARK_MAIN();

@@ -88,31 +88,30 @@ Arrays random_contacts(std::size_t m, const ContactParams& p, unsigned seed) {
 
 double rel_diff(double a, double b, double scale) { return std::abs(a - b) / std::max({std::abs(a), std::abs(b), scale}); }
 
+// Row k of groups of arrays (vectors of `widths` components) agree to 1e-12 relative to the
+// group's magnitude; a component far below its vector's size is compared against 1e-3 of it.
+template <std::size_t N>
+void compare_rows(const std::vector<double> (&a)[N], const std::vector<double> (&b)[N], std::size_t k,
+                  std::initializer_list<int> widths, const char* what) {
+  std::size_t first = 0;
+  for (int width : widths) {
+    double scale = 0;
+    for (int c = 0; c < width; ++c) scale = std::max(scale, std::abs(a[first + static_cast<std::size_t>(c)][k]));
+    for (int c = 0; c < width; ++c) {
+      const std::size_t q = first + static_cast<std::size_t>(c);
+      EXPECT_LE(rel_diff(a[q][k], b[q][k], scale * 1e-3 + 1e-300), 1e-12)
+          << what << " " << q << " pair " << k << ": " << a[q][k] << " vs " << b[q][k];
+    }
+    first += static_cast<std::size_t>(width);
+  }
+}
+
 void expect_same(Arrays& ref, Arrays& simd, std::size_t m) {
-  // Scales below which a difference is round-off of a cancellation: per quantity, the largest
-  // magnitude in the set times 1e-3 (components are compared relative to their vector's size).
   for (std::size_t k = 0; k < m; ++k) {
     ASSERT_EQ(ref.flags[k], simd.flags[k]) << "pair " << k;
-    for (int v = 0; v < 11; v += (v < 9 ? 3 : 1)) {
-      const int width = v < 9 ? 3 : 1;
-      double scale = 0;
-      for (int c = 0; c < width; ++c) scale = std::max(scale, std::abs(ref.out[static_cast<std::size_t>(v + c)][k]));
-      for (int c = 0; c < width; ++c) {
-        const std::size_t q = static_cast<std::size_t>(v + c);
-        EXPECT_LE(rel_diff(ref.out[q][k], simd.out[q][k], scale * 1e-3 + 1e-300), 1e-12)
-            << "result " << q << " pair " << k << ": " << ref.out[q][k] << " vs " << simd.out[q][k];
-      }
-    }
-    for (int v = 0; v < 10; v += (v == 0 ? 1 : 3)) {
-      const int width = v == 0 ? 1 : 3;
-      double scale = 0;
-      for (int c = 0; c < width; ++c) scale = std::max(scale, std::abs(ref.h[static_cast<std::size_t>(v + c)][k]));
-      for (int c = 0; c < width; ++c) {
-        const std::size_t q = static_cast<std::size_t>(v + c);
-        EXPECT_LE(rel_diff(ref.h[q][k], simd.h[q][k], scale * 1e-3 + 1e-300), 1e-12)
-            << "history " << q << " pair " << k << ": " << ref.h[q][k] << " vs " << simd.h[q][k];
-      }
-    }
+    // Results: three 3-vectors, then f_n and delta. History: delta_max, then three springs.
+    compare_rows(ref.out, simd.out, k, {3, 3, 3, 1, 1}, "result");
+    compare_rows(ref.h, simd.h, k, {1, 3, 3, 3}, "history");
   }
   // Per-contact stress contributions r_ij (x) F_ij, summed.
   double s_ref[9] = {}, s_simd[9] = {};

@@ -70,6 +70,14 @@ const std::vector<SeriesDef>& defs() {
   return d;
 }
 
+template <class V>
+void write_with_unit(hid_t group, const char* name, const V& data, std::size_t rows, std::size_t cols,
+                     const char* unit) {
+  h5::write_dataset(group, name, data, rows, cols);
+  h5::Handle set(H5Dopen2(group, name, H5P_DEFAULT), H5Dclose, std::string("open dataset ") + name);
+  h5::write_attribute(set.get(), "unit", std::string(unit));
+}
+
 std::string now_utc() {
   std::time_t t = std::time(nullptr);
   char buf[32];
@@ -184,23 +192,14 @@ void RunOutput::finish(const Simulation& sim, const Sample& last, const std::str
       radius[k] = p.radius[k];
       mass[k] = p.mass[k];
     }
-    auto unit = [&](const char* name, const char* u) {
-      h5::Handle set(H5Dopen2(pg.get(), name, H5P_DEFAULT), H5Dclose, "open dataset");
-      h5::write_attribute(set.get(), "unit", std::string(u));
-    };
-    h5::write_dataset(pg.get(), "id", id, n);
-    h5::write_dataset(pg.get(), "position", pos, n, 3);
-    unit("position", "10 mm");
-    h5::write_dataset(pg.get(), "position_unwrapped", unwrapped, n, 3);
-    unit("position_unwrapped", "10 mm");
-    h5::write_dataset(pg.get(), "radius", radius, n);
-    unit("radius", "10 mm");
-    h5::write_dataset(pg.get(), "mass", mass, n);
-    unit("mass", "1 mg");
-    h5::write_dataset(pg.get(), "velocity", vel, n, 3);
-    unit("velocity", "1e4 m/s");
-    h5::write_dataset(pg.get(), "angular_velocity", ang, n, 3);
-    unit("angular_velocity", "1/us");
+    const hid_t g = pg.get();
+    h5::write_dataset(g, "id", id, n);
+    write_with_unit(g, "position", pos, n, 3, "10 mm");
+    write_with_unit(g, "position_unwrapped", unwrapped, n, 3, "10 mm");
+    write_with_unit(g, "radius", radius, n, 0, "10 mm");
+    write_with_unit(g, "mass", mass, n, 0, "1 mg");
+    write_with_unit(g, "velocity", vel, n, 3, "1e4 m/s");
+    write_with_unit(g, "angular_velocity", ang, n, 3, "1/us");
 
     // Contacts: candidate pairs that touch, ids of both particles.
     const auto& pairs = sim.pairs();
@@ -225,29 +224,17 @@ void RunOutput::finish(const Simulation& sim, const Sample& last, const std::str
     }
     const std::size_t c = overlap.size();
     h5::Handle cg = h5::create_group(fin.get(), "contacts");
-    auto cunit = [&](const char* name, const char* u) {
-      h5::Handle set(H5Dopen2(cg.get(), name, H5P_DEFAULT), H5Dclose, "open dataset");
-      h5::write_attribute(set.get(), "unit", std::string(u));
-    };
-    h5::write_dataset(cg.get(), "pair", pair_ids, c, 2);
-    h5::write_dataset(cg.get(), "overlap", overlap, c);
-    cunit("overlap", "10 mm");
-    h5::write_dataset(cg.get(), "max_overlap", max_overlap, c);
-    cunit("max_overlap", "10 mm");
-    h5::write_dataset(cg.get(), "normal_force", normal_force, c);
-    cunit("normal_force", "1e4 N");
-    h5::write_dataset(cg.get(), "force", force, c, 3);
-    cunit("force", "1e4 N");
-    h5::write_dataset(cg.get(), "torque_first", torque_i, c, 3);
-    cunit("torque_first", "1e2 N m");
-    h5::write_dataset(cg.get(), "torque_second", torque_j, c, 3);
-    cunit("torque_second", "1e2 N m");
-    h5::write_dataset(cg.get(), "sliding_spring", slide, c, 3);
-    cunit("sliding_spring", "10 mm");
-    h5::write_dataset(cg.get(), "rolling_spring", roll, c, 3);
-    cunit("rolling_spring", "10 mm");
-    h5::write_dataset(cg.get(), "torsion_spring", twist, c, 3);
-    cunit("torsion_spring", "10 mm");
+    const hid_t cgh = cg.get();
+    h5::write_dataset(cgh, "pair", pair_ids, c, 2);
+    write_with_unit(cgh, "overlap", overlap, c, 0, "10 mm");
+    write_with_unit(cgh, "max_overlap", max_overlap, c, 0, "10 mm");
+    write_with_unit(cgh, "normal_force", normal_force, c, 0, "1e4 N");
+    write_with_unit(cgh, "force", force, c, 3, "1e4 N");
+    write_with_unit(cgh, "torque_first", torque_i, c, 3, "1e2 N m");
+    write_with_unit(cgh, "torque_second", torque_j, c, 3, "1e2 N m");
+    write_with_unit(cgh, "sliding_spring", slide, c, 3, "10 mm");
+    write_with_unit(cgh, "rolling_spring", roll, c, 3, "10 mm");
+    write_with_unit(cgh, "torsion_spring", twist, c, 3, "10 mm");
   }
   {
     h5::Handle s = h5::open_group(f, "summary");

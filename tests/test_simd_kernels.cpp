@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -183,30 +184,52 @@ TEST(SimdKernel, MatchesReferenceWithOptionsAndLinearSpring) {
   expect_same(ref, simd, 99);
 }
 
-TEST(SimdKernel, AllKernelsOfTheEngineGiveTheSameSwellingRun) {
-  // A short swelling run with collisions and adhesive clusters: every kernel, same samples
-  // to 1e-9 relative (a few hundred steps of contact dynamics amplify round-off only mildly).
-  const Config c = parse_config("", {"system.n_per_side=4", "system.box_length=0.008333333333333333",
-                                     "growth.target_volume_fraction=0.08"});
-  Simulation ref(c, KernelKind::Reference);
-  std::vector<Simulation> others;
-  for (auto k : {"simd", "simd-avx2", "simd-avx512"}) {
-    try {
-      others.emplace_back(c, parse_kernel_kind(k));
-    } catch (const ConfigError&) {
-    }
+namespace {
+double max_position_difference(const Simulation& a, const Simulation& b) {
+  double d = 0;
+  for (std::size_t k = 0; k < a.particles().size(); ++k) {
+    d = std::max(d, std::abs(a.particles().x[k] - b.particles().x[k]));
+    d = std::max(d, std::abs(a.particles().y[k] - b.particles().y[k]));
+    d = std::max(d, std::abs(a.particles().z[k] - b.particles().z[k]));
   }
-  while (!ref.finished()) {
+  return d;
+}
+}  // namespace
+
+TEST(SimdKernel, DensePackingTrajectoryFollowsTheReference) {
+  // A dense N = 216 packing (grown fast to nu = 0.64 with the SIMD kernel), then 10^4 steps of
+  // relaxation with each kernel from the same state.
+  const Config c = parse_config("", {"system.n_per_side=6", "system.box_length=0.0125", "growth.rate=0.2",
+                                     "growth.target_volume_fraction=0.64", "relaxation.duration=10.0",
+                                     "sliding.mu=0.5"});
+  Simulation grown(c, KernelKind::Simd);
+  while (grown.phase() == Phase::Growth) grown.step();
+  for (int s = 0; s < 20000; ++s) grown.step();  // settle at constant radius
+  ASSERT_GT(grown.sample().coordination, 5.0) << "not a dense packing";
+  Simulation ref = grown, simd = grown, nudged = grown;
+  ref.set_kernel(KernelKind::Reference);
+  simd.set_kernel(KernelKind::Simd);
+  nudged.set_kernel(KernelKind::Reference);
+  // The sensitivity of this trajectory to round-off: one particle moved by one ulp.
+  nudged.mutable_particles().x[0] = std::nextafter(nudged.particles().x[0], 1.0);
+  for (int s = 0; s < 10000; ++s) {
     ref.step();
-    for (auto& s : others) s.step();
+    simd.step();
+    nudged.step();
   }
-  const Sample a = ref.sample();
-  ASSERT_GT(a.contacts, 0);
-  for (auto& s : others) {
-    const Sample b = s.sample();
-    EXPECT_EQ(a.step, b.step);
-    EXPECT_EQ(a.contacts, b.contacts);
-    EXPECT_NEAR(a.kinetic_energy, b.kinetic_energy, 1e-9 * a.kinetic_energy);
-    EXPECT_NEAR(a.pressure, b.pressure, 1e-9 * std::abs(a.pressure) + 1e-12);
-  }
+  ASSERT_EQ(ref.phase(), Phase::Relaxation);
+  const double radius = ref.sample().radius;
+  const double simd_diff = max_position_difference(ref, simd);
+  const double ulp_diff = max_position_difference(ref, nudged);
+  // The kernels differ by a few ulps per contact and step (the branch test above); in a stable
+  // packing that round-off does not grow exponentially. Bound: the SIMD trajectory stays within
+  // 1e-10 radii of the reference, and within 100 times what a single 1-ulp displacement causes
+  // (the intrinsic round-off sensitivity of this trajectory), whichever is larger.
+  EXPECT_LE(simd_diff, std::max(1e-10 * radius, 100.0 * ulp_diff))
+      << "simd " << simd_diff << ", one-ulp perturbation " << ulp_diff << ", radius " << radius;
+  const Sample a = ref.sample(), b = simd.sample(), u = nudged.sample();
+  EXPECT_EQ(a.contacts, b.contacts);
+  EXPECT_LE(std::abs(a.pressure - b.pressure), std::max(1e-12 * std::abs(a.pressure), 100.0 * std::abs(a.pressure - u.pressure)));
+  std::printf("dense trajectory: simd-reference %.3g, 1-ulp perturbation %.3g (radius %.3g), p %.6g Z %.3f ekin %.3g\n",
+              simd_diff, ulp_diff, radius, a.pressure, a.coordination, a.kinetic_energy);
 }

@@ -1,3 +1,5 @@
+#include <immintrin.h>
+
 #include <xsimd/xsimd.hpp>
 
 #include "swell/kernels/contact_law.hpp"
@@ -13,6 +15,7 @@ template <>
 struct Traits<double> {
   static constexpr std::size_t width = 1;
   static double load(const double* p) { return *p; }
+  static double gather(const double* base, const std::int32_t* index) { return base[*index]; }
   static void store(double* p, double v) { *p = v; }
   static unsigned char bits(bool m) { return m ? 1 : 0; }
 };
@@ -23,6 +26,20 @@ struct Traits<xsimd::batch<double, A>> {
   static constexpr std::size_t width = B::size;
   static B load(const double* p) { return B::load_unaligned(p); }
   static void store(double* p, const B& v) { v.store_unaligned(p); }
+  // Hardware gathers with the pair list's 32-bit indices.
+  static B gather(const double* base, const std::int32_t* index) {
+#if defined(__AVX512F__)
+    if constexpr (width == 8)
+      return B(_mm512_i32gather_pd(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(index)), base, 8));
+#endif
+#if defined(__AVX2__)
+    if constexpr (width == 4)
+      return B(_mm256_i32gather_pd(base, _mm_loadu_si128(reinterpret_cast<const __m128i*>(index)), 8));
+#endif
+    alignas(64) double lanes[width];
+    for (std::size_t l = 0; l < width; ++l) lanes[l] = base[index[l]];
+    return B::load_aligned(lanes);
+  }
 };
 
 // One block of width(T) pairs starting at k.
@@ -31,28 +48,17 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
            std::size_t k, double box_length, const ContactParams& params, double dt) {
   using Tr = Traits<T>;
   constexpr std::size_t W = Tr::width;
-  alignas(64) double buf[19][W];
-  // Gather particle data of both partners into lane buffers.
-  for (std::size_t l = 0; l < W; ++l) {
-    const auto i = static_cast<std::size_t>(pairs.i[k + l]);
-    const auto j = static_cast<std::size_t>(pairs.j[k + l]);
-    buf[0][l] = p.x[i] - p.x[j];
-    buf[1][l] = p.y[i] - p.y[j];
-    buf[2][l] = p.z[i] - p.z[j];
-    buf[3][l] = p.vx[i], buf[4][l] = p.vy[i], buf[5][l] = p.vz[i];
-    buf[6][l] = p.wx[i], buf[7][l] = p.wy[i], buf[8][l] = p.wz[i];
-    buf[9][l] = p.vx[j], buf[10][l] = p.vy[j], buf[11][l] = p.vz[j];
-    buf[12][l] = p.wx[j], buf[13][l] = p.wy[j], buf[14][l] = p.wz[j];
-    buf[15][l] = p.radius[i], buf[16][l] = p.radius[j];
-  }
-  auto ld = [&](int c) { return Tr::load(buf[c]); };
+  const std::int32_t* ii = pairs.i + k;
+  const std::int32_t* jj = pairs.j + k;
+  auto gi = [&](const double* a) { return Tr::gather(a, ii); };
+  auto gj = [&](const double* a) { return Tr::gather(a, jj); };
   const T L(box_length);
-  lanes::Vec3<T> branch{ld(0), ld(1), ld(2)};
+  lanes::Vec3<T> branch{gi(p.x) - gj(p.x), gi(p.y) - gj(p.y), gi(p.z) - gj(p.z)};
   branch.x = branch.x - L * lanes::round(branch.x / L);  // minimum image
   branch.y = branch.y - L * lanes::round(branch.y / L);
   branch.z = branch.z - L * lanes::round(branch.z / L);
-  const BodyLanes<T> bi{{ld(3), ld(4), ld(5)}, {ld(6), ld(7), ld(8)}, ld(15)};
-  const BodyLanes<T> bj{{ld(9), ld(10), ld(11)}, {ld(12), ld(13), ld(14)}, ld(16)};
+  const BodyLanes<T> bi{{gi(p.vx), gi(p.vy), gi(p.vz)}, {gi(p.wx), gi(p.wy), gi(p.wz)}, gi(p.radius)};
+  const BodyLanes<T> bj{{gj(p.vx), gj(p.vy), gj(p.vz)}, {gj(p.wx), gj(p.wy), gj(p.wz)}, gj(p.radius)};
   HistoryLanes<T> hist{Tr::load(h.max_overlap + k),
                        {Tr::load(h.slide_x + k), Tr::load(h.slide_y + k), Tr::load(h.slide_z + k)},
                        {Tr::load(h.roll_x + k), Tr::load(h.roll_y + k), Tr::load(h.roll_z + k)},

@@ -23,7 +23,7 @@ struct ContactLanes {
 };
 
 template <class T>
-ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const BodyLanes<T>& bi, const BodyLanes<T>& bj,
+SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const BodyLanes<T>& bi, const BodyLanes<T>& bj,
                             HistoryLanes<T>& h, const ContactParams& params, const T& dt) {
   using lanes::cross;
   using lanes::select;

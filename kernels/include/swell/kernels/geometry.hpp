@@ -18,15 +18,17 @@ struct Geometry {
 };
 
 template <class T>
-Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T& radius_i, const T& radius_j, Lever lever) {
+SWELL_INLINE Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T& radius_i, const T& radius_j, Lever lever) {
   Geometry<T> g;
+  // Divisions cost as much as ten multiplications: one reciprocal for the normal (1 ulp from
+  // branch / distance), and halving by multiplication (exact).
   g.distance = lanes::norm(branch);
   g.overlap = radius_i + radius_j - g.distance;
-  g.normal = branch / g.distance;
+  g.normal = branch * (T(1.0) / g.distance);
   g.d_ij = T(2.0) * radius_i * radius_j / (radius_i + radius_j);
-  g.lever_i = radius_i - g.overlap / T(2.0);
-  g.lever_j = radius_j - g.overlap / T(2.0);
-  g.lever = lever == Lever::EffectiveDiameter ? g.d_ij : g.d_ij / T(2.0);
+  g.lever_i = radius_i - g.overlap * T(0.5);
+  g.lever_j = radius_j - g.overlap * T(0.5);
+  g.lever = lever == Lever::EffectiveDiameter ? g.d_ij : g.d_ij * T(0.5);
   return g;
 }
 
@@ -38,7 +40,7 @@ struct RelativeVelocities {
 };
 
 template <class T>
-RelativeVelocities<T> relative_velocities(const Geometry<T>& g, const BodyLanes<T>& i, const BodyLanes<T>& j) {
+SWELL_INLINE RelativeVelocities<T> relative_velocities(const Geometry<T>& g, const BodyLanes<T>& i, const BodyLanes<T>& j) {
   using lanes::cross;
   using lanes::dot;
   RelativeVelocities<T> v;

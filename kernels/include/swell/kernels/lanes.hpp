@@ -4,6 +4,10 @@
 #include <cmath>
 #include <xsimd/xsimd.hpp>
 
+// The law is a chain of small functions on structs of batches; inlined, the batches stay in
+// registers instead of being passed through the stack.
+#define SWELL_INLINE [[gnu::always_inline]] inline
+
 namespace swell::kernels::lanes {
 
 inline double select(bool m, double a, double b) { return m ? a : b; }
@@ -18,6 +22,10 @@ template <class A>
 xsimd::batch_bool<double, A> both(const xsimd::batch_bool<double, A>& a, const xsimd::batch_bool<double, A>& b) {
   return a & b;
 }
+
+inline bool none(bool m) { return !m; }
+template <class A>
+bool none(const xsimd::batch_bool<double, A>& m) { return xsimd::none(m); }
 
 inline double sqrt(double x) { return std::sqrt(x); }
 template <class A>

@@ -7,7 +7,7 @@ namespace swell::kernels {
 
 // Returns f_n; updates max_overlap (N2, N6). Lanes that do not touch are masked by the caller.
 template <class T>
-T normal_force(const T& delta, const T& d_ij, const T& v_n, T& max_overlap, const NormalParams& p) {
+SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& v_n, T& max_overlap, const NormalParams& p) {
   T f_el;
   if (p.k1 == p.k2_hat) {
     f_el = T(p.k1) * delta;  // N1: plain linear spring

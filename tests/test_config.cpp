@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -404,6 +406,38 @@ TEST(ConfigErrors, UnreadableFileIsNamed) {
   } catch (const ConfigError& e) {
     EXPECT_THAT(e.what(), HasSubstr("cannot read config file '/nonexistent/swell/config.toml'"));
   }
+}
+
+TEST(ConfigErrors, DirectoryAsConfigFileIsRejected) {
+  // A directory opens as an ifstream on Linux and reads as empty text; it must not silently
+  // give the defaults.
+  const std::string dir = SWELL_TEST_DATA;
+  try {
+    swell::load_config(dir, {});
+    ADD_FAILURE() << "no ConfigError: a directory was read as an empty config";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("cannot read config file '" + dir + "'"));
+  }
+}
+
+TEST(ConfigErrors, ConfigFileIsReadAndNamedInSyntaxErrors) {
+  const std::string path = ::testing::TempDir() + "swell_test_config_syntax.toml";
+  {
+    std::ofstream out(path);
+    out << "[growth]\nrate = 0.5\n\n[normal\n";
+  }
+  try {
+    swell::load_config(path, {});
+    ADD_FAILURE() << "no ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path + ":4:"));
+  }
+  {
+    std::ofstream out(path);
+    out << "[growth]\nrate = 0.5\n";
+  }
+  EXPECT_EQ(swell::load_config(path, {"normal.k=50"}).growth.rate, 0.5);
+  std::remove(path.c_str());
 }
 
 TEST(ConfigErrors, UnknownKernelIsNamed) {

@@ -919,6 +919,9 @@ TEST(ContactIdentities, RotatingThePairAndItsSpringsRotatesTheOutputs) {
     d.history.torsion_spring = R * c.history.torsion_spring;
     const ref::Result r = ref::contact(c.bi, c.bj, c.branch, c.history, p, 1e-6);
     const ref::Result s = ref::contact(d.bi, d.bj, d.branch, d.history, p, 1e-6);
+    // Rotating the inputs rounds them at a few eps; the overlap a_i + a_j - |R r_ij| then carries
+    // ~eps r of error, eps r / delta relative: up to 2e-16 * 2e-3 / 1e-9 = 4e-10 for the smallest
+    // overlaps drawn (1e-9). The outputs inherit that: tolerance 1e-9 relative.
     ASSERT_EQ(s.flags, r.flags) << q;
     ASSERT_NEAR(s.overlap, r.overlap, 1e-13 * c.branch.norm());
     ASSERT_NEAR(s.normal_force, r.normal_force, 1e-9 * std::abs(r.normal_force) + 1e-12 * r.force_i.norm());

@@ -1,6 +1,7 @@
 // Whole-Simulation dynamics on small systems: momentum conservation without background damping,
 // free-particle damping A13, the growth law A14 with D3 and the exact landing on nu_max, and
 // determinism (same config, same bits; another seed, other bits).
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include "swell/engine/config.hpp"
 #include "swell/engine/simulation.hpp"
 #include "swell/engine/stability.hpp"
+#include "swell/kernels/reference.hpp"
 
 namespace {
 
@@ -34,10 +36,10 @@ swell::Config config_with(std::vector<std::string> base, const std::vector<std::
 
 TEST(Momentum, IsConservedWithoutBackgroundDamping) {
   // Contact forces are applied as +F to i and -F to j; growth scales every mass by the same
-  // factor. So the total momentum, zero after G2, stays zero up to the rounding of the kicks:
-  // each step rounds each particle's momentum change at ~eps of the momentum in play, a random
-  // walk of ~sqrt(steps) N eps ~ 70 * 64 * 1.1e-16 = 5e-13 of sum m|v| over 5000 steps; we
-  // allow 1e-12 of sum m|v|.
+  // factor. So the total momentum, zero after G2 (to ~eps of sum m|v|), stays zero up to the
+  // rounding of the kicks, m_i (F inv_m_i dt/2) = F dt/2 (1 + O(eps)): each kick errs by eps of
+  // its impulse, and the impulses of the whole run add up to a few times sum m|v| for this
+  // damping-free gas, so |P| stays at ~10-100 eps sum m|v|; we allow 1e-13 of sum m|v|.
   swell::Simulation sim(config_with(small_system(), {"damping.background=0", "damping.background_rotational=0",
                                                      "growth.target_volume_fraction=0.7", "disorder.speed=0.3"}));
   std::int64_t max_contacts = 0;
@@ -51,7 +53,7 @@ TEST(Momentum, IsConservedWithoutBackgroundDamping) {
       scale += p.mass[k] * std::sqrt(p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);
     }
     ASSERT_GT(scale, 0.0);
-    ASSERT_LE(std::sqrt(px * px + py * py + pz * pz), 1e-12 * scale) << "step " << sim.step_count();
+    ASSERT_LE(std::sqrt(px * px + py * py + pz * pz), 1e-13 * scale) << "step " << sim.step_count();
   };
   check();
   while (!sim.finished()) {
@@ -186,13 +188,38 @@ TEST(Growth, RadiusAndVolumeFractionFollowTheExactLawA14) {
   EXPECT_NEAR(sim.actual_volume_fraction(), nu_max, 1e-12);
   EXPECT_NEAR(sim.particles().radius[0], a0 * std::cbrt(nu_max / nu0), 1e-12 * a0);
   const double t_growth = std::log(nu_max / nu0) / (3.0 * g);
-  EXPECT_NEAR(sim.time(), t_growth, 4.0 * kEps * static_cast<double>(steps) * t_growth);
+  // The time of the end inherits the rounding of the tracked nu through the shortened last step,
+  // relative (6 eps per step) / ln(nu_max/nu0); see FixedTimeStepReplacesD3WhenGiven.
+  EXPECT_NEAR(sim.time(), t_growth, 6.0 * kEps * static_cast<double>(steps) / std::log(nu_max / nu0) * t_growth);
   EXPECT_EQ(sim.phase(), swell::Phase::Done);
   // Done: further steps change nothing.
   const double t_end = sim.time();
   sim.step();
   EXPECT_EQ(sim.time(), t_end);
   EXPECT_EQ(sim.volume_fraction(), nu_max);
+}
+
+TEST(Growth, FixedTimeStepReplacesD3WhenGiven) {
+  swell::Simulation sim(config_with(small_system(), {"growth.target_volume_fraction=0.08", "time.dt=2e-6"}));
+  std::int64_t steps = 0;
+  while (!sim.finished()) {
+    sim.step();
+    ++steps;
+    if (!sim.finished()) {
+      ASSERT_EQ(sim.dt(), 2e-6) << "step " << steps;
+    } else {
+      EXPECT_LE(sim.dt(), 2e-6) << "the last step is shortened";
+      EXPECT_GT(sim.dt(), 0.0);
+    }
+  }
+  EXPECT_EQ(sim.volume_fraction(), 0.08);
+  const double t_growth = std::log(0.08 / sim.config().initial_volume_fraction()) / (3.0 * 20.0);
+  // The tracked nu picks up a few roundings per step (exp, the cube, the product), ~4 eps; the
+  // shortened last step converts its relative error into time as d(nu)/nu / (3 g), i.e. relative
+  // to t_growth divided by 3 g t_growth = ln(nu_max/nu0) (0.32 here). Allow 6 eps per step.
+  const double log_ratio = std::log(0.08 / sim.config().initial_volume_fraction());
+  EXPECT_NEAR(sim.time(), t_growth, 6.0 * kEps * static_cast<double>(steps) / log_ratio * t_growth);
+  EXPECT_EQ(steps, static_cast<std::int64_t>(std::ceil(t_growth / 2e-6 - 1e-9)));
 }
 
 TEST(Growth, EveryParticleKeepsItsVelocityThroughGrowth) {
@@ -302,6 +329,136 @@ TEST(Determinism, InitialVelocitiesHaveTheRmsSpeedAndNoMomentumG2) {
   EXPECT_NEAR(std::sqrt(sum_sq / static_cast<double>(p.size())), 0.1, 1e-14);
   EXPECT_NEAR(std::sqrt(px * px + py * py + pz * pz) / m, 0.0, 1e-16);
   EXPECT_EQ(sim.sample().displacement_rms, 0.0) << "on the lattice sites";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Phases: mixing (G2) before growth.
+
+TEST(Phases, MixingRunsAtConstantRadiusWithItsOwnDampingSwitch) {
+  for (const bool damping : {false, true}) {
+    const double t_mix = 0.005;
+    swell::Simulation sim(config_with(small_system(), {"disorder.speed=0", "disorder.duration=" + std::to_string(t_mix),
+                                                       std::string("disorder.damping=") + (damping ? "true" : "false"),
+                                                       "growth.target_volume_fraction=0.1"}));
+    ASSERT_EQ(sim.phase(), swell::Phase::Mixing);
+    auto& p = sim.mutable_particles();
+    for (std::size_t k = 0; k < p.size(); ++k) p.vx[k] = 0.02;  // a rigid drift: no contacts
+    sim.refresh();
+    const double a0 = sim.config().system.radius;
+    while (sim.phase() == swell::Phase::Mixing) {
+      sim.step();
+      ASSERT_EQ(sim.particles().radius[0], a0) << "no growth while mixing";
+      if (!damping) {
+        ASSERT_EQ(sim.particles().vx[0], 0.02) << "damping off while mixing";
+      }
+    }
+    EXPECT_NEAR(sim.time(), t_mix, 1e-12 * t_mix) << "the last mixing step is shortened to end at t_mix";
+    EXPECT_EQ(sim.phase(), swell::Phase::Growth);
+    if (damping) {
+      EXPECT_LT(sim.particles().vx[0], 0.02);
+    }
+    const double v_start = sim.particles().vx[0];
+    sim.step();
+    EXPECT_GT(sim.particles().radius[0], a0);
+    EXPECT_LT(sim.particles().vx[0], v_start) << "background damping is on during growth";
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Observables P1-P3, Z, Z*.
+
+// 27 particles on the lattice at rest, spacing 0.025/12.
+swell::Simulation lattice_at_rest() {
+  return swell::Simulation(swell::parse_config("", {"system.n_per_side=3", "system.box_length=0.00625", "disorder.speed=0"}));
+}
+
+TEST(Observables, OnePairStressIsBranchTimesForceOverVolumeP1) {
+  swell::Simulation sim = lattice_at_rest();
+  auto& p = sim.mutable_particles();
+  const double s = sim.lattice_spacing(), a = p.radius[0], delta = 2e-5, L = sim.config().system.box_length;
+  ASSERT_EQ(p.id[1], 1);
+  p.x[0] += s - 2 * a + delta;  // particle 0 now overlaps particle 1 (its +x neighbour) by delta
+  sim.refresh();
+  const swell::Sample smp = sim.sample();
+  const double k1 = sim.config().contact.normal.k1;
+  const double f_n = k1 * delta;  // first loading, at rest: the k1 line (N5), no dashpot
+  const double V = L * L * L;
+  // r_01 = -(2a - delta) x, F_01 = -f_n x: sigma_xx = (2a - delta) f_n / V, nothing else.
+  const double sxx = (2 * a - delta) * f_n / V;
+  EXPECT_EQ(smp.contacts, 1);
+  EXPECT_NEAR(smp.stress_static[0], sxx, 1e-9 * sxx);
+  for (std::size_t c = 1; c < 9; ++c) EXPECT_NEAR(smp.stress_static[c], 0.0, 1e-12 * sxx) << c;
+  for (std::size_t c = 0; c < 9; ++c) EXPECT_EQ(smp.stress_kinetic[c], 0.0) << c;
+  EXPECT_NEAR(smp.pressure_static, sxx / 3, 1e-9 * sxx);                            // P2
+  EXPECT_EQ(smp.pressure, smp.pressure_static + smp.pressure_kinetic);
+  EXPECT_NEAR(smp.pressure_dimensionless, smp.pressure * 2 * a / k1, 1e-12 * smp.pressure * 2 * a / k1);  // P3
+  EXPECT_NEAR(smp.coordination, 2.0 / 27.0, 1e-15);
+  EXPECT_EQ(smp.nonrattlers, 0);
+  EXPECT_EQ(smp.coordination_nonrattler, 0.0);
+  EXPECT_NEAR(smp.overlap_mean, delta / a, 1e-9 * delta / a);  // delta / d_ij, d_ij = a
+  EXPECT_NEAR(smp.overlap_max, delta / a, 1e-9 * delta / a);
+  EXPECT_EQ(smp.fraction_adhesive, 0.0);
+  EXPECT_EQ(smp.fraction_sliding, 0.0);
+  EXPECT_NEAR(smp.displacement_rms, (s - 2 * a + delta) / s / std::sqrt(27.0), 1e-12);
+}
+
+TEST(Observables, KineticStressUsesVelocitiesRelativeToTheMeanP1) {
+  swell::Simulation sim = lattice_at_rest();
+  auto& p = sim.mutable_particles();
+  const double v = 0.04, w = 30.0, L = sim.config().system.box_length;
+  p.vy[5] = v;
+  p.wz[5] = w;
+  sim.refresh();
+  const swell::Sample smp = sim.sample();
+  const double m = p.mass[5], N = 27.0, mean = v / N;
+  // sum_p m (v_p - <v>)^2 = m (v - v/N)^2 + (N - 1) m (v/N)^2 = m v^2 (N - 1)/N.
+  const double syy = m * v * v * (N - 1) / N / (L * L * L);
+  EXPECT_NEAR(smp.stress_kinetic[4], syy, 1e-12 * syy);
+  EXPECT_NEAR(smp.pressure_kinetic, syy / 3, 1e-12 * syy);
+  EXPECT_EQ(smp.stress_kinetic[0], 0.0);
+  EXPECT_NEAR(smp.kinetic_energy, 0.5 * m * v * v, 1e-14 * m * v * v);
+  EXPECT_NEAR(smp.rotational_energy, 0.5 * 0.4 * m * p.radius[5] * p.radius[5] * w * w, 1e-14 * m * 1e-6 * w * w);
+  EXPECT_GT(mean, 0.0);
+  EXPECT_EQ(smp.contacts, 0);
+}
+
+TEST(Observables, CoordinationWithAndWithoutRattlers) {
+  // Radii just above half the spacing: every particle touches its 6 lattice neighbours (n = 3, so
+  // the 6 are distinct), 81 contacts, Z = 6. Then shrink the centre particle (id 13) so that it
+  // touches nothing: it has 0 < 4 contacts, a rattler; its neighbours keep 5 each.
+  swell::Simulation sim = lattice_at_rest();
+  auto& p = sim.mutable_particles();
+  const double s = sim.lattice_spacing(), rho = sim.config().system.density;
+  for (std::size_t k = 0; k < p.size(); ++k) p.set_radius(k, 0.505 * s, rho);
+  sim.refresh();
+  swell::Sample smp = sim.sample();
+  EXPECT_EQ(smp.contacts, 81);
+  EXPECT_NEAR(smp.coordination, 6.0, 1e-15);
+  EXPECT_EQ(smp.nonrattlers, 27);
+  EXPECT_NEAR(smp.coordination_nonrattler, 6.0, 1e-15);
+  EXPECT_NEAR(smp.overlap_max, 0.01 * s / (0.505 * s), 1e-9);
+  ASSERT_EQ(p.id[13], 13);
+  p.set_radius(13, 0.4 * s, rho);
+  sim.refresh();
+  smp = sim.sample();
+  EXPECT_EQ(smp.contacts, 75);
+  EXPECT_NEAR(smp.coordination, 150.0 / 27.0, 1e-14);
+  EXPECT_EQ(smp.nonrattlers, 26);
+  EXPECT_NEAR(smp.coordination_nonrattler, 150.0 / 26.0, 1e-14);
+}
+
+TEST(Safety, OverlapBeyondTheLimitThrowsNamingTheParticles) {
+  swell::Simulation sim = lattice_at_rest();
+  auto& p = sim.mutable_particles();
+  const double s = sim.lattice_spacing(), a = p.radius[0];
+  p.x[0] += s - 2 * a + 0.6 * a;  // overlap 0.6 a > safety.max_overlap = 0.5 of the smaller radius
+  try {
+    sim.refresh();
+    ADD_FAILURE() << "no NumericalError";
+  } catch (const swell::NumericalError& e) {
+    EXPECT_THAT(e.what(), ::testing::AllOf(::testing::HasSubstr("between particles 0 and 1"),
+                                           ::testing::HasSubstr("safety.max_overlap = 0.5")));
+  }
 }
 
 }  // namespace

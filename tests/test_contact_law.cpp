@@ -113,13 +113,11 @@ struct Collision {
   std::int64_t steps = 0;
 };
 
-Collision collide(const ContactParams& p, double a, double u, double dt, std::int64_t max_steps,
-                  double initial_max_overlap = 0.0) {
+Collision collide(const ContactParams& p, double a, double u, double dt, std::int64_t max_steps) {
   TwoBodies s = two_bodies(a, a, 2000.0);
   s.x[1] = Vec3(2.0 * a, 0.0, 0.0);
   s.v[0] = Vec3(0.5 * u, 0.0, 0.0);
   s.v[1] = Vec3(-0.5 * u, 0.0, 0.0);
-  s.history.max_overlap = initial_max_overlap;
   Collision c;
   double previous_overlap = 0.0;
   for (std::int64_t n = 1; n <= max_steps; ++n) {

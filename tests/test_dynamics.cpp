@@ -410,7 +410,7 @@ TEST(Observables, KineticStressUsesVelocitiesRelativeToTheMeanP1) {
   p.wz[5] = w;
   sim.refresh();
   const swell::Sample smp = sim.sample();
-  const double m = p.mass[5], N = 27.0, mean = v / N;
+  const double m = p.mass[5], N = 27.0;
   // sum_p m (v_p - <v>)^2 = m (v - v/N)^2 + (N - 1) m (v/N)^2 = m v^2 (N - 1)/N.
   const double syy = m * v * v * (N - 1) / N / (L * L * L);
   EXPECT_NEAR(smp.stress_kinetic[4], syy, 1e-12 * syy);
@@ -418,7 +418,6 @@ TEST(Observables, KineticStressUsesVelocitiesRelativeToTheMeanP1) {
   EXPECT_EQ(smp.stress_kinetic[0], 0.0);
   EXPECT_NEAR(smp.kinetic_energy, 0.5 * m * v * v, 1e-14 * m * v * v);
   EXPECT_NEAR(smp.rotational_energy, 0.5 * 0.4 * m * p.radius[5] * p.radius[5] * w * w, 1e-14 * m * 1e-6 * w * w);
-  EXPECT_GT(mean, 0.0);
   EXPECT_EQ(smp.contacts, 0);
 }
 

@@ -366,7 +366,6 @@ TEST(ContactHistory, SurvivesReorderingAndTrajectoriesFollowTheIds) {
   ASSERT_GT(nontrivial(before), 10u);
   shuffled.reorder(random_permutation(shuffled.particles().size(), 77));
   // Same id at a new place in memory.
-  std::vector<bool> moved(plain.particles().size());
   std::size_t n_moved = 0;
   for (std::size_t k = 0; k < shuffled.particles().size(); ++k) n_moved += shuffled.particles().id[k] != plain.particles().id[k];
   EXPECT_GT(n_moved, 50u);

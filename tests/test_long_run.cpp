@@ -46,7 +46,7 @@ TEST(SwellingRun, PressureRisesMonotonicallyPastJamming) {
   for (std::size_t b = 1; b < sum.size(); ++b) {
     if (count[b] == 0 || count[b - 1] == 0) continue;
     EXPECT_GT(sum[b] / count[b], sum[b - 1] / count[b - 1])
-        << "pressure fell between nu = " << start + (b - 1) * width << " and " << start + b * width;
+        << "pressure fell between nu = " << start + static_cast<double>(b - 1) * width << " and " << start + static_cast<double>(b) * width;
   }
   // The dense end is a jammed, frictional packing (model.md section 6: Z ~ 6-8.5).
   EXPECT_GT(samples.back().coordination, 6.0);

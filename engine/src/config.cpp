@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -373,6 +374,9 @@ std::string format_value(const FieldValue& v) {
 }
 
 std::string read_text_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+    throw ConfigError(fmt::format("cannot read config file '{}': not a regular file", path));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(fmt::format("cannot read config file '{}': {}", path, std::strerror(errno)));
   std::ostringstream s;
@@ -392,6 +396,7 @@ Config parse_config(const std::string& text, const std::vector<std::string>& ove
   }
   expand_mu_aliases(root);
   for (const auto& o : overrides) apply_override(root, o);
+  expand_mu_aliases(root);  // a --set section.mu=x arrives as mu
   reject_unknown(root);
   Config c;
   for (const auto& f : fields()) {

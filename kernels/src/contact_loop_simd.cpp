@@ -52,11 +52,11 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
   const std::int32_t* jj = pairs.j + k;
   auto gi = [&](const double* a) { return Tr::gather(a, ii); };
   auto gj = [&](const double* a) { return Tr::gather(a, jj); };
-  const T L(box_length);
+  const T L(box_length), inverse_L(1.0 / box_length);
   lanes::Vec3<T> branch{gi(p.x) - gj(p.x), gi(p.y) - gj(p.y), gi(p.z) - gj(p.z)};
-  branch.x = branch.x - L * lanes::round(branch.x / L);  // minimum image
-  branch.y = branch.y - L * lanes::round(branch.y / L);
-  branch.z = branch.z - L * lanes::round(branch.z / L);
+  branch.x = branch.x - L * lanes::round(branch.x * inverse_L);  // minimum image
+  branch.y = branch.y - L * lanes::round(branch.y * inverse_L);
+  branch.z = branch.z - L * lanes::round(branch.z * inverse_L);
   const BodyLanes<T> bi{{gi(p.vx), gi(p.vy), gi(p.vz)}, {gi(p.wx), gi(p.wy), gi(p.wz)}, gi(p.radius)};
   const BodyLanes<T> bj{{gj(p.vx), gj(p.vy), gj(p.vz)}, {gj(p.wx), gj(p.wy), gj(p.wz)}, gj(p.radius)};
   HistoryLanes<T> hist{Tr::load(h.max_overlap + k),

@@ -27,9 +27,9 @@ enum class CoulombNormalForce { AdhesionCorrected, Absolute };
 
 struct ContactParams {
   NormalParams normal;
-  TangentialParams sliding;
-  TangentialParams rolling;
-  TangentialParams torsion;
+  TangentialParams sliding;                           // mu = 1
+  TangentialParams rolling{20.0, 5e-5, 0.1, 0.1};     // mu_r = 0.1
+  TangentialParams torsion{20.0, 5e-5, 0.1, 0.1};     // mu_o = mu_r
   Lever lever = Lever::EffectiveDiameter;
   CoulombNormalForce coulomb = CoulombNormalForce::AdhesionCorrected;
 };

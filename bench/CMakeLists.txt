@@ -1,3 +1,5 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_kernels bench_kernels.cpp)
 target_link_libraries(bench_kernels PRIVATE swell::kernels benchmark::benchmark swell_warnings)
+add_executable(bench_step bench_step.cpp)
+target_link_libraries(bench_step PRIVATE swell::engine benchmark::benchmark swell_warnings)

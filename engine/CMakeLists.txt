@@ -14,6 +14,6 @@ add_library(swell_engine
 add_library(swell::engine ALIAS swell_engine)
 target_include_directories(swell_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(swell_engine PUBLIC swell::kernels fmt::fmt PRIVATE tomlplusplus::tomlplusplus swell_warnings)
+target_link_libraries(swell_engine PUBLIC swell::kernels fmt::fmt OpenMP::OpenMP_CXX PRIVATE tomlplusplus::tomlplusplus swell_warnings)
 target_include_directories(swell_engine PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(swell_engine PUBLIC ${HDF5_C_LIBRARIES})

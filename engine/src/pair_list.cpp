@@ -71,6 +71,9 @@ void PairList::build(const Particles& p, double box_length, double skin) {
   y0_.assign(p.y.begin(), p.y.end());
   z0_.assign(p.z.begin(), p.z.end());
   r0_.assign(p.radius.begin(), p.radius.end());
+  r_max0_ = r_max;
+  travel_ = 0.0;
+  growth_ = 1.0;
   ++builds_;
 }
 

@@ -135,6 +135,11 @@ void Simulation::compute_forces(double dt) {
     p.ty[k] = c * p.wy[k];
     p.tz[k] = c * p.wz[k];
   }
+  add_contact_forces(dt);
+}
+
+void Simulation::add_contact_forces(double dt) {
+  Particles& p = particles_;
   const std::size_t m = pairs_.size();
   if (m == 0) return;
   if (kernel_ == KernelKind::Reference) {
@@ -201,6 +206,95 @@ void Simulation::advance_phase() {
   else set_phase(Phase::Done);
 }
 
+namespace {
+// Raw views of the particle arrays for the integrator loops: restrict tells the compiler the
+// arrays do not overlap, so the loops vectorize without run-time alias checks.
+struct Kinematics {
+  double* __restrict x;
+  double* __restrict y;
+  double* __restrict z;
+  double* __restrict vx;
+  double* __restrict vy;
+  double* __restrict vz;
+  double* __restrict wx;
+  double* __restrict wy;
+  double* __restrict wz;
+  double* __restrict fx;
+  double* __restrict fy;
+  double* __restrict fz;
+  double* __restrict tx;
+  double* __restrict ty;
+  double* __restrict tz;
+  double* __restrict radius;
+  double* __restrict mass;
+  double* __restrict inv_mass;
+  double* __restrict inv_inertia;
+  explicit Kinematics(Particles& p)
+      : x(p.x.data()), y(p.y.data()), z(p.z.data()), vx(p.vx.data()), vy(p.vy.data()), vz(p.vz.data()),
+        wx(p.wx.data()), wy(p.wy.data()), wz(p.wz.data()), fx(p.fx.data()), fy(p.fy.data()), fz(p.fz.data()),
+        tx(p.tx.data()), ty(p.ty.data()), tz(p.tz.data()), radius(p.radius.data()), mass(p.mass.data()),
+        inv_mass(p.inv_mass.data()), inv_inertia(p.inv_inertia.data()) {}
+};
+
+// I1 first half: half kick, drift, growth (G3, mass and inertia from the new radius as
+// Particles::set_radius computes them) and B1/B2 at the half-step velocity as the start of the
+// force sum. Returns the largest squared speed, for the pair-list test.
+template <bool Grow>
+double kick_drift_grow(Kinematics k, std::size_t n, double half, double dt, double factor, double density,
+                       double gamma_b, double gamma_br) {
+  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
+  double max_speed_sq = 0.0;
+#pragma omp simd reduction(max : max_speed_sq)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double vx = k.vx[i] + k.fx[i] * k.inv_mass[i] * half;
+    const double vy = k.vy[i] + k.fy[i] * k.inv_mass[i] * half;
+    const double vz = k.vz[i] + k.fz[i] * k.inv_mass[i] * half;
+    const double wx = k.wx[i] + k.tx[i] * k.inv_inertia[i] * half;
+    const double wy = k.wy[i] + k.ty[i] * k.inv_inertia[i] * half;
+    const double wz = k.wz[i] + k.tz[i] * k.inv_inertia[i] * half;
+    k.vx[i] = vx, k.vy[i] = vy, k.vz[i] = vz;
+    k.wx[i] = wx, k.wy[i] = wy, k.wz[i] = wz;
+    k.x[i] += vx * dt;
+    k.y[i] += vy * dt;
+    k.z[i] += vz * dt;
+    double r = k.radius[i];
+    if constexpr (Grow) {
+      r = r * factor;
+      const double m = density * kSphere * r * r * r;
+      k.radius[i] = r;
+      k.mass[i] = m;
+      k.inv_mass[i] = 1.0 / m;
+      k.inv_inertia[i] = 1.0 / (0.4 * m * r * r);
+    }
+    k.fx[i] = -gamma_b * vx;
+    k.fy[i] = -gamma_b * vy;
+    k.fz[i] = -gamma_b * vz;
+    const double c = -gamma_br * r * r;
+    k.tx[i] = c * wx;
+    k.ty[i] = c * wy;
+    k.tz[i] = c * wz;
+    max_speed_sq = std::max(max_speed_sq, vx * vx + vy * vy + vz * vz);
+  }
+  return max_speed_sq;
+}
+
+// I1 second half kick. Returns a sum that is finite iff every velocity is.
+double second_kick(Kinematics k, std::size_t n, double half) {
+  double check = 0.0;
+#pragma omp simd reduction(+ : check)
+  for (std::size_t i = 0; i < n; ++i) {
+    k.vx[i] += k.fx[i] * k.inv_mass[i] * half;
+    k.vy[i] += k.fy[i] * k.inv_mass[i] * half;
+    k.vz[i] += k.fz[i] * k.inv_mass[i] * half;
+    k.wx[i] += k.tx[i] * k.inv_inertia[i] * half;
+    k.wy[i] += k.ty[i] * k.inv_inertia[i] * half;
+    k.wz[i] += k.tz[i] * k.inv_inertia[i] * half;
+    check += k.vx[i] + k.vy[i] + k.vz[i] + k.wx[i] + k.wy[i] + k.wz[i];
+  }
+  return check;
+}
+}  // namespace
+
 void Simulation::step() {
   if (phase_ == Phase::Done) return;
   double dt = next_dt();
@@ -211,40 +305,25 @@ void Simulation::step() {
   Particles& p = particles_;
   const std::size_t n = p.size();
   const double half = 0.5 * dt;
-  for (std::size_t k = 0; k < n; ++k) {  // I1: half kick and drift
-    p.vx[k] += p.fx[k] * p.inv_mass[k] * half;
-    p.vy[k] += p.fy[k] * p.inv_mass[k] * half;
-    p.vz[k] += p.fz[k] * p.inv_mass[k] * half;
-    p.wx[k] += p.tx[k] * p.inv_inertia[k] * half;
-    p.wy[k] += p.ty[k] * p.inv_inertia[k] * half;
-    p.wz[k] += p.tz[k] * p.inv_inertia[k] * half;
-    p.x[k] += p.vx[k] * dt;
-    p.y[k] += p.vy[k] * dt;
-    p.z[k] += p.vz[k] * dt;
-  }
+  const double gb = damping_on() ? config_.damping.background : 0.0;
+  const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
+  double factor = 1.0;
+  double max_speed_sq;
   if (phase_ == Phase::Growth) {
-    // G3: a <- a exp(g_r dt); the last step lands on nu_max exactly.
+    // G3: a <- a exp(g_r dt). The last factor is taken from the actual radii, not the tracked
+    // nu, so that the final radii give nu_max to round-off rather than to the accumulated error.
     const double nu_max = config_.growth.target_volume_fraction;
-    // The last factor is taken from the actual radii, not the tracked nu, so that the volume
-    // fraction of the final radii is nu_max to round-off rather than to the accumulated error.
-    const double f = last ? std::cbrt(nu_max / actual_volume_fraction()) : std::exp(config_.growth.rate * dt);
-    const double rho = config_.system.density;
-    for (std::size_t k = 0; k < n; ++k) p.set_radius(k, p.radius[k] * f, rho);
-    min_radius_ *= f;
-    volume_fraction_ = last ? nu_max : volume_fraction_ * f * f * f;
+    factor = last ? std::cbrt(nu_max / actual_volume_fraction()) : std::exp(config_.growth.rate * dt);
+    max_speed_sq = kick_drift_grow<true>(Kinematics(p), n, half, dt, factor, config_.system.density, gb, gbr);
+    min_radius_ *= factor;
+    volume_fraction_ = last ? nu_max : volume_fraction_ * factor * factor * factor;
+  } else {
+    max_speed_sq = kick_drift_grow<false>(Kinematics(p), n, half, dt, 1.0, config_.system.density, gb, gbr);
   }
-  if (pairs_.needs_rebuild(p)) rebuild_pairs();
-  compute_forces(dt);
-  double check = 0.0;
-  for (std::size_t k = 0; k < n; ++k) {  // I1: second half kick
-    p.vx[k] += p.fx[k] * p.inv_mass[k] * half;
-    p.vy[k] += p.fy[k] * p.inv_mass[k] * half;
-    p.vz[k] += p.fz[k] * p.inv_mass[k] * half;
-    p.wx[k] += p.tx[k] * p.inv_inertia[k] * half;
-    p.wy[k] += p.ty[k] * p.inv_inertia[k] * half;
-    p.wz[k] += p.tz[k] * p.inv_inertia[k] * half;
-    check += p.vx[k] + p.vy[k] + p.vz[k] + p.wx[k] + p.wy[k] + p.wz[k];
-  }
+  pairs_.note_step(std::sqrt(max_speed_sq) * dt, factor);
+  if (pairs_.stale()) rebuild_pairs();
+  add_contact_forces(dt);
+  const double check = second_kick(Kinematics(p), n, half);
   time_ += dt;
   ++steps_;
   if (!std::isfinite(check)) {

@@ -24,6 +24,18 @@ class PairList {
   // True when some pair outside the list may have come into contact: twice the largest
   // displacement plus twice the largest radius increase reaches the skin.
   bool needs_rebuild(const Particles& particles) const;
+  // The cheap form of the same test, used every step: the engine reports a bound on how far
+  // any particle moved (largest speed times dt) and the common growth factor of the radii.
+  void note_step(double max_travel, double growth_factor) {
+    travel_ += max_travel;
+    growth_ *= growth_factor;
+  }
+  // True when the bounds can close the skin (twice the travel plus twice the largest radius
+  // increase). It is never false while needs_rebuild() is true: the travel bound is at least
+  // every displacement; the margin covers the round-off of the position updates.
+  bool stale() const {
+    return 2.0 * travel_ * (1.0 + 1e-9) + 2.0 * r_max0_ * (growth_ - 1.0) * (1.0 + 1e-9) >= skin_;
+  }
 
   std::size_t size() const { return key_.size(); }
   const std::vector<std::uint64_t>& keys() const { return key_; }
@@ -40,6 +52,7 @@ class PairList {
   std::vector<std::uint64_t> key_;
   aligned_vector<double> x0_, y0_, z0_, r0_;
   double skin_ = 0.0;
+  double travel_ = 0.0, growth_ = 1.0, r_max0_ = 0.0;
   std::int64_t builds_ = 0;
 };
 

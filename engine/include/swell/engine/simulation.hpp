@@ -67,7 +67,8 @@ class Simulation {
   void initialize_lattice();  // G1
   void initialize_velocities();  // G2
   void rebuild_pairs();
-  void compute_forces(double dt);
+  void compute_forces(double dt);      // B1/B2 from the current velocities, then contacts
+  void add_contact_forces(double dt);  // the contact kernel and the ordered sum into F, q
   bool damping_on() const;
   void advance_phase();
 

@@ -9,6 +9,7 @@ add_library(swell_engine
   src/run_output.cpp
   src/runner.cpp
   src/simulation.cpp
+  src/state_file.cpp
   src/stability.cpp
 )
 add_library(swell::engine ALIAS swell_engine)

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include "swell/engine/run_output.hpp"
 #include "swell/engine/runner.hpp"
 #include "swell/engine/simulation.hpp"
+#include "swell/engine/state_file.hpp"
 
 using namespace swell;
 using ::testing::HasSubstr;
@@ -163,4 +165,45 @@ TEST(Runner, SamplesEveryIntervalAndAtTheEnd) {
     EXPECT_GE(samples[k].time, static_cast<double>(k) * interval * (1 - 1e-12));
     EXPECT_LT(samples[k].time - samples[k].dt, static_cast<double>(k) * interval);
   }
+}
+
+TEST(StateFile, FinalStateLoadsBackWithItsContactHistory) {
+  const Config config = parse_config("", kTiny);
+  const std::string path = temp_path("state");
+  Simulation original(config);
+  {
+    RunOutput out(path, config, RunMetadata{"", "test.toml", kTiny, "simd", 1});
+    run(original, &out);
+  }
+  Simulation loaded(config);
+  load_final_state(loaded, path, Phase::Relaxation);
+  const Particles& a = original.particles();
+  const Particles& b = loaded.particles();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a.id[k], b.id[k]);
+    EXPECT_EQ(a.x[k], b.x[k]);
+    EXPECT_EQ(a.vz[k], b.vz[k]);
+    EXPECT_EQ(a.wy[k], b.wy[k]);
+    EXPECT_EQ(a.radius[k], b.radius[k]);
+  }
+  EXPECT_EQ(loaded.volume_fraction(), loaded.actual_volume_fraction());
+  EXPECT_EQ(loaded.time(), original.time());
+  // Every touching pair of the original has its history in the loaded simulation.
+  std::size_t touching = 0;
+  for (std::size_t q = 0; q < original.pairs().size(); ++q) {
+    if (!(original.pair_results().flags[q] & kernels::kTouching)) continue;
+    ++touching;
+    const auto& keys = loaded.pairs().keys();
+    const auto it = std::lower_bound(keys.begin(), keys.end(), original.pairs().keys()[q]);
+    ASSERT_TRUE(it != keys.end() && *it == original.pairs().keys()[q]);
+    const auto r = static_cast<std::size_t>(it - keys.begin());
+    EXPECT_EQ(loaded.history().max_overlap[r], original.history().max_overlap[q]);
+    EXPECT_EQ(loaded.history().slide_x[r], original.history().slide_x[q]);
+    EXPECT_EQ(loaded.history().roll_y[r], original.history().roll_y[q]);
+    EXPECT_EQ(loaded.history().twist_z[r], original.history().twist_z[q]);
+  }
+  EXPECT_GT(touching, 0u);
+  EXPECT_EQ(loaded.sample().contacts, static_cast<std::int64_t>(touching));
+  std::filesystem::remove(path);
 }

@@ -109,12 +109,20 @@ void Simulation::initialize_velocities() {
   }
 }
 
+void Simulation::replace_history(const std::vector<std::uint64_t>& keys, const ContactTable& rows) {
+  history_ = rows;
+  history_keys_ = keys;
+  history_keyed_apart_ = true;
+}
+
 void Simulation::rebuild_pairs() {
   const std::vector<std::uint64_t> old_keys = pairs_.keys();
   const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
   pairs_.build(particles_, config_.system.box_length, config_.neighbor.skin * r_max);
-  history_ = history_.merged(old_keys, pairs_.keys());
+  history_ = history_.merged(history_keyed_apart_ ? history_keys_ : old_keys, pairs_.keys());
   results_ = results_.merged(old_keys, pairs_.keys());
+  history_keys_.clear();
+  history_keyed_apart_ = false;
 }
 
 bool Simulation::damping_on() const {
@@ -342,6 +350,19 @@ double Simulation::actual_volume_fraction() const {
   double sum = 0.0;
   for (double r : particles_.radius) sum += r * r * r;
   return 4.0 / 3.0 * kPi * sum / std::pow(config_.system.box_length, 3);
+}
+
+void Simulation::adopt_state(double time, Phase phase) {
+  time_ = time;
+  set_phase(phase);
+  volume_fraction_ = actual_volume_fraction();
+  min_radius_ = *std::min_element(particles_.radius.begin(), particles_.radius.end());
+  rebuild_pairs();
+  // Forces for the first half kick, from the stored state; the stored history must not be
+  // advanced by this evaluation (a kernel call integrates and may cut the springs).
+  const ContactTable stored = history_;
+  compute_forces(0.0);
+  history_ = stored;
 }
 
 void Simulation::refresh() {

@@ -60,6 +60,13 @@ class Simulation {
   ContactTable& mutable_history() { return history_; }
   void set_phase(Phase p);
   void refresh();  // rebuild the pair list (keeping history) and recompute forces
+  // After the particle arrays were replaced (e.g. read from a file): derive the tracked solid
+  // fraction and smallest radius from the radii, set the clock, rebuild, and recompute forces
+  // from the state (full-step velocities) without changing the history. Continuing from here is
+  // close to, not bitwise equal to, continuing the run that wrote the state.
+  void adopt_state(double time, Phase phase);
+  // History rows for sorted pair keys; merged into the pair list at the next rebuild.
+  void replace_history(const std::vector<std::uint64_t>& keys, const ContactTable& rows);
   // Re-order particles in memory (new[k] = old[order[k]]); ids and history are kept.
   void reorder(const std::vector<std::int32_t>& order);
 
@@ -78,6 +85,8 @@ class Simulation {
   PairList pairs_;
   ContactTable history_;
   PairResults results_;
+  std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
+  bool history_keyed_apart_ = false;
   Phase phase_ = Phase::Growth;
   double time_ = 0.0, phase_start_ = 0.0, dt_ = 0.0;
   double volume_fraction_ = 0.0, min_radius_ = 0.0;

@@ -36,6 +36,9 @@ make_state() {  # NAME NU_MAX
   echo "make_states.sh: $name: swell run examples/paper.toml, nu_max = $nu, kernel $kernel, $threads thread(s)"
   "$swell" run "$root/examples/paper.toml" -o "$out" --force --kernel "$kernel" --threads "$threads" \
     --set growth.target_volume_fraction="$nu" 2> "$here/states/$name.log" | tee "$here/states/$name.summary"
+  # provenance: which binary (swell --version does not name the commit)
+  echo "swell binary $swell, modified $(date -u -r "$swell" '+%Y-%m-%d %H:%M:%S UTC'), repo HEAD $(git -C "$root" rev-parse --short HEAD 2> /dev/null || echo '?'), kernel $kernel, threads $threads" \
+    | tee -a "$here/states/$name.summary"
 }
 
 make_state dilute 0.0582

@@ -76,6 +76,9 @@ swell_steps_per_second() {  # STATE
     dense)
       local log="states/dense.log" from="${SWELL_DENSE_NU_FROM:-0.62}"
       [[ -f "$log" ]] || { echo nan; return; }
+      if [[ "$swell" -nt "states/dense.h5" ]]; then
+        echo "run_peers.sh: warning: $swell is newer than states/dense.h5: the dense swell figure is from an older binary (rerun make_states.sh --force)" >&2
+      fi
       awk -v from="$from" '{nu = ""; r = ""; for (i = 1; i <= NF; i++) {if ($i ~ /^nu=/) nu = substr($i, 4); if ($(i + 1) == "steps/s") r = $i}}
            nu != "" && nu + 0 >= from && r != "" {s += r; n++} END {if (n) printf "%.6g\n", s / n; else print "nan"}' "$log"
       ;;

@@ -81,7 +81,7 @@ void expect_valid_list(const swell::PairList& list, const swell::Particles& p) {
 struct ListCase {
   std::size_t n;
   double r_min, r_max, skin;
-  int cells_per_side;  // what the cell edge 2 r_max + skin gives in a unit box
+  int cells_per_side;  // what the cell edge 2 r_max + skin gives in a unit box, at most cbrt(n)
 };
 
 class PairListBruteForce : public ::testing::TestWithParam<ListCase> {};
@@ -108,7 +108,7 @@ TEST_P(PairListBruteForce, FindsExactlyTheMinimumImagePairsWithinReach) {
 INSTANTIATE_TEST_SUITE_P(
     BoxRadiusSkin, PairListBruteForce,
     ::testing::Values(ListCase{1500, 0.01, 0.04, 0.01, 11},   // 2 r_max + skin = 0.09
-                      ListCase{800, 0.03, 0.03, 0.005, 15},   // equal radii, thin skin
+                      ListCase{800, 0.03, 0.03, 0.005, 9},    // equal radii, thin skin: 15 by the edge, capped at cbrt(800)
                       ListCase{400, 0.02, 0.06, 0.08, 5},
                       ListCase{200, 0.05, 0.06, 0.1, 4},
                       ListCase{150, 0.08, 0.12, 0.07, 3},     // exactly three cells per side

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -232,4 +233,28 @@ TEST(SimdKernel, DensePackingTrajectoryFollowsTheReference) {
   EXPECT_LE(std::abs(a.pressure - b.pressure), std::max(1e-12 * std::abs(a.pressure), 100.0 * std::abs(a.pressure - u.pressure)));
   std::printf("dense trajectory: simd-reference %.3g, 1-ulp perturbation %.3g (radius %.3g), p %.6g Z %.3f ekin %.3g\n",
               simd_diff, ulp_diff, radius, a.pressure, a.coordination, a.kinetic_energy);
+}
+
+TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
+  const Config c = parse_config("", {"system.n_per_side=6", "system.box_length=0.0125", "growth.rate=0.5",
+                                     "growth.target_volume_fraction=0.62", "sliding.mu=0.3"});
+  Simulation one(c), two(c);
+  one.set_threads(1);
+  two.set_threads(2, 0);  // thread every kernel call, whatever the pair count
+  while (!one.finished()) {
+    one.step();
+    two.step();
+  }
+  ASSERT_TRUE(two.finished());
+  ASSERT_GT(one.sample().coordination, 4.0);
+  const Particles& a = one.particles();
+  const Particles& b = two.particles();
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(std::memcmp(&a.x[k], &b.x[k], sizeof(double)), 0) << k;
+    ASSERT_EQ(std::memcmp(&a.vy[k], &b.vy[k], sizeof(double)), 0) << k;
+    ASSERT_EQ(std::memcmp(&a.wz[k], &b.wz[k], sizeof(double)), 0) << k;
+  }
+  const Sample sa = one.sample(), sb = two.sample();
+  EXPECT_EQ(std::memcmp(&sa.pressure, &sb.pressure, sizeof(double)), 0);
+  EXPECT_EQ(sa.contacts, sb.contacts);
 }

@@ -15,7 +15,12 @@ int CellList::cell_index(int cx, int cy, int cz) const {
 
 void CellList::build(const double* x, const double* y, const double* z, std::size_t n, double box_length,
                      double min_edge) {
-  cells_per_side_ = std::max(1, static_cast<int>(std::floor(box_length / min_edge)));
+  // Cells no smaller than min_edge, and no more of them than particles: in the dilute start
+  // the interaction range is a tenth of the box at N = 1728, and a finer grid would be mostly
+  // empty cells that the pair search still visits.
+  const int finest = static_cast<int>(std::floor(box_length / min_edge));
+  const int enough = static_cast<int>(std::cbrt(static_cast<double>(n)));
+  cells_per_side_ = std::max(1, std::min(finest, std::max(enough, 3)));
   const int m = cells_per_side_;
   const double inv_edge = m / box_length;
   cell_of_.resize(n);

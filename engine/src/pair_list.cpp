@@ -6,7 +6,6 @@
 
 namespace swell {
 namespace {
-double wrap(double d, double box_length) { return d - box_length * std::nearbyint(d / box_length); }
 
 struct Candidate {
   std::uint64_t key;
@@ -21,11 +20,13 @@ void PairList::build(const Particles& p, double box_length, double skin) {
   cells_.build(p.x.data(), p.y.data(), p.z.data(), n, box_length, 2.0 * r_max + skin);
   std::vector<Candidate> found;
   found.reserve(4 * n);
+  const double inv_box = 1.0 / box_length;
+  auto wrap = [&](double d) { return d - box_length * std::nearbyint(d * inv_box); };
   auto consider = [&](std::int32_t a, std::int32_t b) {
     const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
-    const double dx = wrap(p.x[ua] - p.x[ub], box_length);
-    const double dy = wrap(p.y[ua] - p.y[ub], box_length);
-    const double dz = wrap(p.z[ua] - p.z[ub], box_length);
+    const double dx = wrap(p.x[ua] - p.x[ub]);
+    const double dy = wrap(p.y[ua] - p.y[ub]);
+    const double dz = wrap(p.z[ua] - p.z[ub]);
     const double reach = p.radius[ua] + p.radius[ub] + skin;
     if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
     if (p.id[ua] > p.id[ub]) std::swap(a, b);

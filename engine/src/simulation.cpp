@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -150,15 +152,38 @@ void Simulation::add_contact_forces(double dt) {
   Particles& p = particles_;
   const std::size_t m = pairs_.size();
   if (m == 0) return;
-  if (kernel_ == KernelKind::Reference) {
-    kernels::reference::contact_loop(p.view(), pairs_.view(), history_.view(), results_.view(), 0, m,
-                                     config_.system.box_length, config_.contact, dt);
+  const kernels::ParticleView particles = p.view();
+  const kernels::PairView pairs = pairs_.view();
+  const kernels::HistoryView history = history_.view();
+  const kernels::PairResultView results = results_.view();
+  const double box = config_.system.box_length;
+  const KernelKind kind = kernel_;
+  auto contacts = [&](std::size_t begin, std::size_t end) {
+    if (kind == KernelKind::Reference) {
+      kernels::reference::contact_loop(particles, pairs, history, results, begin, end, box, config_.contact, dt);
+    } else {
+      const kernels::SimdArch arch = kind == KernelKind::SimdAvx2     ? kernels::SimdArch::Avx2
+                                     : kind == KernelKind::SimdAvx512 ? kernels::SimdArch::Avx512
+                                                                      : kernels::SimdArch::Best;
+      kernels::contact_loop_simd(arch, particles, pairs, history, results, begin, end, box, config_.contact, dt);
+    }
+  };
+  // Threads split the pairs into contiguous chunks whose boundaries are multiples of 8 (the
+  // widest batch), so every pair is computed in the same batch and lane whatever the thread
+  // count: the per-pair results, and so the ordered sum below, are bitwise the same.
+  const int threads = m >= parallel_pairs_ ? threads_ : 1;
+  if (threads > 1) {
+#pragma omp parallel num_threads(threads)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto count = static_cast<std::size_t>(omp_get_num_threads());
+      const std::size_t blocks = (m + 7) / 8;
+      const std::size_t begin = std::min(m, 8 * (blocks * t / count));
+      const std::size_t end = std::min(m, 8 * (blocks * (t + 1) / count));
+      contacts(begin, end);
+    }
   } else {
-    const kernels::SimdArch arch = kernel_ == KernelKind::SimdAvx2     ? kernels::SimdArch::Avx2
-                                   : kernel_ == KernelKind::SimdAvx512 ? kernels::SimdArch::Avx512
-                                                                       : kernels::SimdArch::Best;
-    kernels::contact_loop_simd(arch, p.view(), pairs_.view(), history_.view(), results_.view(), 0, m,
-                               config_.system.box_length, config_.contact, dt);
+    contacts(0, m);
   }
   // Add the per-pair results in pair order: the sum does not depend on how pairs were computed.
   const auto& pi = pairs_.first();

@@ -64,6 +64,7 @@ int run_command(const RunArgs& args) {
   RunResult result;
   try {
     Simulation sim(config, kernel);
+    sim.set_threads(threads);
     RunOutput output(out_path, config, meta);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

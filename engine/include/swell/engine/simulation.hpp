@@ -31,6 +31,13 @@ class Simulation {
   explicit Simulation(Config config, KernelKind kernel = KernelKind::Simd);
   KernelKind kernel() const { return kernel_; }
   void set_kernel(KernelKind kernel) { kernel_ = kernel; }
+  // OpenMP threads for the contact kernel, used when there are at least `min_pairs` candidate
+  // pairs (below that the fork and join cost more than they save). Results do not depend on it.
+  void set_threads(int threads, std::size_t min_pairs = 2048) {
+    threads_ = threads < 1 ? 1 : threads;
+    parallel_pairs_ = min_pairs;
+  }
+  int threads() const { return threads_; }
 
   const Config& config() const { return config_; }
   Phase phase() const { return phase_; }
@@ -81,6 +88,8 @@ class Simulation {
 
   Config config_;
   KernelKind kernel_;
+  int threads_ = 1;
+  std::size_t parallel_pairs_ = 2048;
   Particles particles_;
   PairList pairs_;
   ContactTable history_;

@@ -258,3 +258,19 @@ TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
   EXPECT_EQ(std::memcmp(&sa.pressure, &sb.pressure, sizeof(double)), 0);
   EXPECT_EQ(sa.contacts, sb.contacts);
 }
+
+TEST(SimdKernel, BatchesOfApartPairsAreResetLikeTheReference) {
+  // The first 24 pairs (three 8-lane batches) are moved apart, with their old history left in
+  // place: the fast path for all-apart batches must give the reference's result (N8).
+  const ContactParams p = paper_params();
+  Arrays ref = random_contacts(61, p, 11);
+  for (std::size_t k = 0; k < 24; ++k) ref.x[2 * k] += 0.1;
+  Arrays simd = ref;
+  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, 61, 1.0, p, 1e-6);
+  contact_loop_simd(SimdArch::Best, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, 61, 1.0, p, 1e-6);
+  for (std::size_t k = 0; k < 24; ++k) {
+    EXPECT_EQ(simd.flags[k], 0);
+    for (const auto& h : simd.h) EXPECT_EQ(h[k], 0.0);
+  }
+  expect_same(ref, simd, 61);
+}

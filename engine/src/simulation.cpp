@@ -120,6 +120,16 @@ void Simulation::replace_history(const std::vector<std::uint64_t>& keys, const C
 void Simulation::rebuild_pairs() {
   const std::vector<std::uint64_t> old_keys = pairs_.keys();
   const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
+  // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
+  // particle are close in memory. Ids, history and results follow by key.
+  if (steps_ >= next_reorder_step_) {
+    CellList cells;
+    cells.build(particles_.x.data(), particles_.y.data(), particles_.z.data(), particles_.size(),
+                config_.system.box_length, 2.0 * r_max * (1.0 + config_.neighbor.skin));
+    particles_.permute(cells.order());
+    next_reorder_step_ = steps_ + kReorderInterval;
+    ++reorders_;
+  }
   pairs_.build(particles_, config_.system.box_length, config_.neighbor.skin * r_max);
   history_ = history_.merged(history_keyed_apart_ ? history_keys_ : old_keys, pairs_.keys());
   results_ = results_.merged(old_keys, pairs_.keys());

@@ -57,8 +57,23 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
   branch.x = branch.x - L * lanes::round(branch.x * inverse_L);  // minimum image
   branch.y = branch.y - L * lanes::round(branch.y * inverse_L);
   branch.z = branch.z - L * lanes::round(branch.z * inverse_L);
-  const BodyLanes<T> bi{{gi(p.vx), gi(p.vy), gi(p.vz)}, {gi(p.wx), gi(p.wy), gi(p.wz)}, gi(p.radius)};
-  const BodyLanes<T> bj{{gj(p.vx), gj(p.vy), gj(p.vz)}, {gj(p.wx), gj(p.wy), gj(p.wz)}, gj(p.radius)};
+  const T radius_i = gi(p.radius), radius_j = gj(p.radius);
+  if constexpr (W > 1) {
+    // A batch of pairs that are all apart (the common case among the candidates of the dilute
+    // phase) needs only its overlap and the N8 reset, not the law.
+    const T overlap = radius_i + radius_j - lanes::norm(branch);
+    if (xsimd::none(overlap > T(0.0))) {
+      Tr::store(out.overlap + k, overlap);
+      for (double* a : {out.fx, out.fy, out.fz, out.tix, out.tiy, out.tiz, out.tjx, out.tjy, out.tjz,
+                        out.normal_force, h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x, h.roll_y,
+                        h.roll_z, h.twist_x, h.twist_y, h.twist_z})
+        Tr::store(a + k, T(0.0));
+      for (std::size_t l = 0; l < W; ++l) out.flags[k + l] = 0;
+      return;
+    }
+  }
+  const BodyLanes<T> bi{{gi(p.vx), gi(p.vy), gi(p.vz)}, {gi(p.wx), gi(p.wy), gi(p.wz)}, radius_i};
+  const BodyLanes<T> bj{{gj(p.vx), gj(p.vy), gj(p.vz)}, {gj(p.wx), gj(p.wy), gj(p.wz)}, radius_j};
   HistoryLanes<T> hist{Tr::load(h.max_overlap + k),
                        {Tr::load(h.slide_x + k), Tr::load(h.slide_y + k), Tr::load(h.slide_z + k)},
                        {Tr::load(h.roll_x + k), Tr::load(h.roll_y + k), Tr::load(h.roll_z + k)},

@@ -60,6 +60,10 @@ class Simulation {
   const PairResults& pair_results() const { return results_; }
   double lattice_spacing() const;
   std::int64_t pair_list_builds() const { return pairs_.builds(); }
+  std::int64_t reorders() const { return reorders_; }
+  // Particles are re-ordered by cell at a pair-list rebuild when at least this many steps
+  // passed since the last re-ordering (rebuilds come every ~100 steps early in a run).
+  static constexpr std::int64_t kReorderInterval = 1000;
 
   // For tests and embedding: replace the state and recompute forces (velocities are half-step
   // consistent only after the next step).
@@ -96,6 +100,7 @@ class Simulation {
   PairResults results_;
   std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
   bool history_keyed_apart_ = false;
+  std::int64_t next_reorder_step_ = 0, reorders_ = 0;
   Phase phase_ = Phase::Growth;
   double time_ = 0.0, phase_start_ = 0.0, dt_ = 0.0;
   double volume_fraction_ = 0.0, min_radius_ = 0.0;

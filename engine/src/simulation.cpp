@@ -141,114 +141,6 @@ bool Simulation::damping_on() const {
   return phase_ == Phase::Mixing ? config_.disorder.damping : true;
 }
 
-void Simulation::compute_forces(double dt) {
-  Particles& p = particles_;
-  const std::size_t n = p.size();
-  const double gb = damping_on() ? config_.damping.background : 0.0;
-  const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
-  for (std::size_t k = 0; k < n; ++k) {  // B1, B2
-    p.fx[k] = -gb * p.vx[k];
-    p.fy[k] = -gb * p.vy[k];
-    p.fz[k] = -gb * p.vz[k];
-    const double c = -gbr * p.radius[k] * p.radius[k];
-    p.tx[k] = c * p.wx[k];
-    p.ty[k] = c * p.wy[k];
-    p.tz[k] = c * p.wz[k];
-  }
-  add_contact_forces(dt);
-}
-
-void Simulation::add_contact_forces(double dt) {
-  Particles& p = particles_;
-  const std::size_t m = pairs_.size();
-  if (m == 0) return;
-  const kernels::ParticleView particles = p.view();
-  const kernels::PairView pairs = pairs_.view();
-  const kernels::HistoryView history = history_.view();
-  const kernels::PairResultView results = results_.view();
-  const double box = config_.system.box_length;
-  const KernelKind kind = kernel_;
-  auto contacts = [&](std::size_t begin, std::size_t end) {
-    if (kind == KernelKind::Reference) {
-      kernels::reference::contact_loop(particles, pairs, history, results, begin, end, box, config_.contact, dt);
-    } else {
-      const kernels::SimdArch arch = kind == KernelKind::SimdAvx2     ? kernels::SimdArch::Avx2
-                                     : kind == KernelKind::SimdAvx512 ? kernels::SimdArch::Avx512
-                                                                      : kernels::SimdArch::Best;
-      kernels::contact_loop_simd(arch, particles, pairs, history, results, begin, end, box, config_.contact, dt);
-    }
-  };
-  // Threads split the pairs into contiguous chunks whose boundaries are multiples of 8 (the
-  // widest batch), so every pair is computed in the same batch and lane whatever the thread
-  // count: the per-pair results, and so the ordered sum below, are bitwise the same.
-  const int threads = m >= parallel_pairs_ ? threads_ : 1;
-  if (threads > 1) {
-#pragma omp parallel num_threads(threads)
-    {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const auto count = static_cast<std::size_t>(omp_get_num_threads());
-      const std::size_t blocks = (m + 7) / 8;
-      const std::size_t begin = std::min(m, 8 * (blocks * t / count));
-      const std::size_t end = std::min(m, 8 * (blocks * (t + 1) / count));
-      contacts(begin, end);
-    }
-  } else {
-    contacts(0, m);
-  }
-  // Add the per-pair results in pair order: the sum does not depend on how pairs were computed.
-  const auto& pi = pairs_.first();
-  const auto& pj = pairs_.second();
-  const double limit = config_.safety.max_overlap;
-  for (std::size_t q = 0; q < m; ++q) {
-    if (!(results_.flags[q] & kernels::kTouching)) continue;
-    const auto i = static_cast<std::size_t>(pi[q]), j = static_cast<std::size_t>(pj[q]);
-    if (!(results_.overlap[q] <= limit * std::min(p.radius[i], p.radius[j])))
-      throw NumericalError(fmt::format(
-          "step {}: overlap {:.6g} between particles {} and {} (radii {:.6g}, {:.6g}) exceeds safety.max_overlap = {:g} "
-          "of the smaller radius; the time step may be too large or the particles too fast",
-          steps_, results_.overlap[q], p.id[i], p.id[j], p.radius[i], p.radius[j], limit));
-    p.fx[i] += results_.fx[q];
-    p.fy[i] += results_.fy[q];
-    p.fz[i] += results_.fz[q];
-    p.fx[j] -= results_.fx[q];
-    p.fy[j] -= results_.fy[q];
-    p.fz[j] -= results_.fz[q];
-    p.tx[i] += results_.tix[q];
-    p.ty[i] += results_.tiy[q];
-    p.tz[i] += results_.tiz[q];
-    p.tx[j] += results_.tjx[q];
-    p.ty[j] += results_.tjy[q];
-    p.tz[j] += results_.tjz[q];
-  }
-}
-
-double Simulation::next_dt() const {
-  if (config_.time.dt > 0.0) return config_.time.dt;
-  return contact_duration(config_, min_radius_) / config_.time.steps_per_contact;  // D3
-}
-
-double Simulation::phase_time_left() const {
-  switch (phase_) {
-    case Phase::Mixing: return config_.disorder.duration - (time_ - phase_start_);
-    case Phase::Growth:
-      return std::max(0.0, std::log(config_.growth.target_volume_fraction / volume_fraction_) / (3.0 * config_.growth.rate));
-    case Phase::Relaxation: return config_.relaxation.duration - (time_ - phase_start_);
-    case Phase::Done: return 0.0;
-  }
-  return 0.0;
-}
-
-void Simulation::set_phase(Phase p) {
-  phase_ = p;
-  phase_start_ = time_;
-}
-
-void Simulation::advance_phase() {
-  if (phase_ == Phase::Mixing) set_phase(Phase::Growth);
-  else if (phase_ == Phase::Growth) set_phase(config_.relaxation.duration > 0.0 ? Phase::Relaxation : Phase::Done);
-  else set_phase(Phase::Done);
-}
-
 namespace {
 // Raw views of the particle arrays for the integrator loops: restrict tells the compiler the
 // arrays do not overlap, so the loops vectorize without run-time alias checks.
@@ -337,6 +229,118 @@ double second_kick(Kinematics k, std::size_t n, double half) {
   return check;
 }
 }  // namespace
+
+void Simulation::compute_forces(double dt) {
+  Particles& p = particles_;
+  const std::size_t n = p.size();
+  const double gb = damping_on() ? config_.damping.background : 0.0;
+  const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
+  for (std::size_t k = 0; k < n; ++k) {  // B1, B2
+    p.fx[k] = -gb * p.vx[k];
+    p.fy[k] = -gb * p.vy[k];
+    p.fz[k] = -gb * p.vz[k];
+    const double c = -gbr * p.radius[k] * p.radius[k];
+    p.tx[k] = c * p.wx[k];
+    p.ty[k] = c * p.wy[k];
+    p.tz[k] = c * p.wz[k];
+  }
+  add_contact_forces(dt);
+}
+
+void Simulation::add_contact_forces(double dt) {
+  Particles& p = particles_;
+  const std::size_t m = pairs_.size();
+  if (m == 0) return;
+  const kernels::ParticleView particles = p.view();
+  const kernels::PairView pairs = pairs_.view();
+  const kernels::HistoryView history = history_.view();
+  const kernels::PairResultView results = results_.view();
+  const double box = config_.system.box_length;
+  const KernelKind kind = kernel_;
+  auto contacts = [&](std::size_t begin, std::size_t end) {
+    if (kind == KernelKind::Reference) {
+      kernels::reference::contact_loop(particles, pairs, history, results, begin, end, box, config_.contact, dt);
+    } else {
+      const kernels::SimdArch arch = kind == KernelKind::SimdAvx2     ? kernels::SimdArch::Avx2
+                                     : kind == KernelKind::SimdAvx512 ? kernels::SimdArch::Avx512
+                                                                      : kernels::SimdArch::Best;
+      kernels::contact_loop_simd(arch, particles, pairs, history, results, begin, end, box, config_.contact, dt);
+    }
+  };
+  // Threads split the pairs into contiguous chunks whose boundaries are multiples of 8 (the
+  // widest batch), so every pair is computed in the same batch and lane whatever the thread
+  // count: the per-pair results, and so the ordered sum below, are bitwise the same.
+  const int threads = m >= parallel_pairs_ ? threads_ : 1;
+  if (threads > 1) {
+#pragma omp parallel num_threads(threads)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto count = static_cast<std::size_t>(omp_get_num_threads());
+      const std::size_t blocks = (m + 7) / 8;
+      const std::size_t begin = std::min(m, 8 * (blocks * t / count));
+      const std::size_t end = std::min(m, 8 * (blocks * (t + 1) / count));
+      contacts(begin, end);
+    }
+  } else {
+    contacts(0, m);
+  }
+  // Add the per-pair results in pair order: the sum does not depend on how pairs were computed.
+  const auto& pi = pairs_.first();
+  const auto& pj = pairs_.second();
+  const double limit = config_.safety.max_overlap;
+  // Pairs are sorted by (id_i, id_j): a run of pairs shares its first particle, whose sums are
+  // kept in registers for the run (a fixed order, as the per-pair results are).
+  const kernels::PairResultView r = results;
+  Kinematics k(p);
+  std::size_t q = 0;
+  while (q < m) {
+    const auto i = static_cast<std::size_t>(pi[q]);
+    double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
+    for (; q < m && static_cast<std::size_t>(pi[q]) == i; ++q) {
+      if (!(r.flags[q] & kernels::kTouching)) continue;
+      const auto j = static_cast<std::size_t>(pj[q]);
+      if (!(r.overlap[q] <= limit * std::min(k.radius[i], k.radius[j])))
+        throw NumericalError(fmt::format(
+            "step {}: overlap {:.6g} between particles {} and {} (radii {:.6g}, {:.6g}) exceeds safety.max_overlap = {:g} "
+            "of the smaller radius; the time step may be too large or the particles too fast",
+            steps_, r.overlap[q], p.id[i], p.id[j], k.radius[i], k.radius[j], limit));
+      fx += r.fx[q], fy += r.fy[q], fz += r.fz[q];
+      tx += r.tix[q], ty += r.tiy[q], tz += r.tiz[q];
+      k.fx[j] -= r.fx[q], k.fy[j] -= r.fy[q], k.fz[j] -= r.fz[q];
+      k.tx[j] += r.tjx[q], k.ty[j] += r.tjy[q], k.tz[j] += r.tjz[q];
+    }
+    k.fx[i] += fx, k.fy[i] += fy, k.fz[i] += fz;
+    k.tx[i] += tx, k.ty[i] += ty, k.tz[i] += tz;
+  }
+}
+
+double Simulation::next_dt() const {
+  if (config_.time.dt > 0.0) return config_.time.dt;
+  return contact_duration(config_, min_radius_) / config_.time.steps_per_contact;  // D3
+}
+
+double Simulation::phase_time_left() const {
+  switch (phase_) {
+    case Phase::Mixing: return config_.disorder.duration - (time_ - phase_start_);
+    case Phase::Growth:
+      return std::max(0.0, std::log(config_.growth.target_volume_fraction / volume_fraction_) / (3.0 * config_.growth.rate));
+    case Phase::Relaxation: return config_.relaxation.duration - (time_ - phase_start_);
+    case Phase::Done: return 0.0;
+  }
+  return 0.0;
+}
+
+void Simulation::set_phase(Phase p) {
+  phase_ = p;
+  phase_start_ = time_;
+}
+
+void Simulation::advance_phase() {
+  if (phase_ == Phase::Mixing) set_phase(Phase::Growth);
+  else if (phase_ == Phase::Growth) set_phase(config_.relaxation.duration > 0.0 ? Phase::Relaxation : Phase::Done);
+  else set_phase(Phase::Done);
+}
+
 
 void Simulation::step() {
   if (phase_ == Phase::Done) return;

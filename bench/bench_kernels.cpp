@@ -2,6 +2,9 @@
 // Run: build/bench/bench_kernels --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <omp.h>
+
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -92,8 +95,30 @@ void BM_SimdKernel(benchmark::State& state) {
   state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The same with OpenMP threads over batch-aligned chunks, as the engine splits the pairs.
+void BM_SimdKernelThreads(benchmark::State& state) {
+  const auto m = static_cast<std::size_t>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  Contacts c(m);
+  const ContactParams p = params();
+  for (auto _ : state) {
+#pragma omp parallel num_threads(threads)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto count = static_cast<std::size_t>(omp_get_num_threads());
+      const std::size_t blocks = (m + 7) / 8;
+      contact_loop_simd(SimdArch::Best, c.particles(), c.pairs(), c.history(), c.results(),
+                        std::min(m, 8 * (blocks * t / count)), std::min(m, 8 * (blocks * (t + 1) / count)), 1.0, p,
+                        1e-7);
+    }
+    benchmark::ClobberMemory();
+  }
+  state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 }  // namespace
 
+BENCHMARK(BM_SimdKernelThreads)->Args({7000, 1})->Args({7000, 2})->UseRealTime();
 BENCHMARK(BM_ReferenceKernel)->Arg(7000);
 BENCHMARK(BM_SimdKernel)
     ->Args({7000, static_cast<int>(SimdArch::Best)})

@@ -7,6 +7,8 @@
 // Run: build/bench/bench_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -68,6 +70,60 @@ void BM_StepState(benchmark::State& state, std::string path, KernelKind kernel, 
   state.counters["pairs"] = static_cast<double>(sim.pairs().size());
 }
 
+// The packing of `small` repeated copies^3 times in a box `copies` times larger: periodic, so
+// the copies join without seams. Ids are renumbered; contact history starts afresh (delta_max
+// from the current overlap), which is a representative load for timing, not the same state.
+std::unique_ptr<Simulation> tiled(const Simulation& small, int copies) {
+  Config c = small.config();
+  c.system.n_per_side *= copies;
+  c.system.box_length *= copies;
+  auto big = std::make_unique<Simulation>(c, small.kernel());
+  const Particles& a = small.particles();
+  Particles& b = big->mutable_particles();
+  const double L = small.config().system.box_length;
+  std::size_t k = 0;
+  for (int tz = 0; tz < copies; ++tz)
+    for (int ty = 0; ty < copies; ++ty)
+      for (int tx = 0; tx < copies; ++tx)
+        for (std::size_t q = 0; q < a.size(); ++q, ++k) {
+          b.id[k] = static_cast<std::int32_t>(k);
+          b.x[k] = a.x[q] - L * std::floor(a.x[q] / L) + tx * L;
+          b.y[k] = a.y[q] - L * std::floor(a.y[q] / L) + ty * L;
+          b.z[k] = a.z[q] - L * std::floor(a.z[q] / L) + tz * L;
+          b.vx[k] = a.vx[q], b.vy[k] = a.vy[q], b.vz[k] = a.vz[q];
+          b.wx[k] = a.wx[q], b.wy[k] = a.wy[q], b.wz[k] = a.wz[q];
+          b.set_radius(k, a.radius[q], c.system.density);
+        }
+  big->replace_history({}, ContactTable{});
+  big->adopt_state(small.time(), Phase::Growth);
+  return big;
+}
+
+// Time per particle-step at nu = 0.64 for N = 1728 copies^3 (copies = 1, 2, 4).
+void BM_StepScaling(benchmark::State& state, std::string path, int copies, int threads) {
+  static std::map<std::string, std::unique_ptr<Simulation>> cache;
+  auto& cached = cache[path + std::to_string(copies)];
+  if (!cached) cached = tiled(*from_state(path, KernelKind::Simd), copies);
+  Simulation sim = *cached;
+  sim.set_threads(threads);
+  for (auto _ : state) sim.step();
+  const auto n = static_cast<double>(sim.particles().size());
+  state.counters["N"] = n;
+  state.counters["ns/particle-step"] =
+      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["contacts"] = static_cast<double>(sim.sample().contacts);
+}
+
+// Cell list and pair-list build (with the sort by key) for the particles of a state.
+void BM_PairListBuild(benchmark::State& state, std::string path) {
+  auto sim = from_state(path, KernelKind::Simd);
+  const Particles& p = sim->particles();
+  const double r_max = *std::max_element(p.radius.begin(), p.radius.end());
+  PairList list;
+  for (auto _ : state) list.build(p, sim->config().system.box_length, sim->config().neighbor.skin * r_max);
+  state.counters["pairs"] = static_cast<double>(list.size());
+}
+
 void register_states() {
   std::vector<std::string> paths;
   if (const char* env = std::getenv("SWELL_STATES")) {
@@ -88,6 +144,16 @@ void register_states() {
           ->MinTime(1.0)
           ->UseRealTime();
     }
+    benchmark::RegisterBenchmark(("BM_PairListBuild/" + stem).c_str(), BM_PairListBuild, path)->UseRealTime();
+    if (stem == "dense")
+      for (int copies : {1, 2, 4})
+        for (int threads : {1, 2}) {
+          const std::string name = "BM_StepScaling/N:" + std::to_string(1728 * copies * copies * copies) +
+                                   "/threads:" + std::to_string(threads);
+          benchmark::RegisterBenchmark(name.c_str(), BM_StepScaling, path, copies, threads)
+              ->MinTime(copies == 4 ? 3.0 : 1.0)
+              ->UseRealTime();
+        }
   }
 }
 

@@ -396,6 +396,7 @@ void Simulation::adopt_state(double time, Phase phase) {
   set_phase(phase);
   volume_fraction_ = actual_volume_fraction();
   min_radius_ = *std::min_element(particles_.radius.begin(), particles_.radius.end());
+  next_reorder_step_ = steps_;  // a state from elsewhere has no locality yet
   rebuild_pairs();
   // Forces for the first half kick, from the stored state; the stored history must not be
   // advanced by this evaluation (a kernel call integrates and may cut the springs).

@@ -32,8 +32,10 @@ class Simulation {
   KernelKind kernel() const { return kernel_; }
   void set_kernel(KernelKind kernel) { kernel_ = kernel; }
   // OpenMP threads for the contact kernel, used when there are at least `min_pairs` candidate
-  // pairs (below that the fork and join cost more than they save). Results do not depend on it.
-  void set_threads(int threads, std::size_t min_pairs = 2048) {
+  // pairs. Below that the arrays fit in one core's cache and moving the per-pair results
+  // between cores costs more than the second core saves (measured: N = 1728 at nu = 0.64,
+  // 7.7e3 pairs, is slower on two threads; docs/benchmarks.md). Results do not depend on it.
+  void set_threads(int threads, std::size_t min_pairs = 50000) {
     threads_ = threads < 1 ? 1 : threads;
     parallel_pairs_ = min_pairs;
   }
@@ -93,7 +95,7 @@ class Simulation {
   Config config_;
   KernelKind kernel_;
   int threads_ = 1;
-  std::size_t parallel_pairs_ = 2048;
+  std::size_t parallel_pairs_ = 50000;
   Particles particles_;
   PairList pairs_;
   ContactTable history_;

@@ -43,13 +43,15 @@ void PairList::build(const Particles& p, double box_length, double skin) {
     for (int cz = 0; cz < m; ++cz)
       for (int cy = 0; cy < m; ++cy)
         for (int cx = 0; cx < m; ++cx) {
-          const int c = cells_.cell_index(cx, cy, cz);
+          const int c = cx + m * (cy + m * cz);
           // Half stencil: the cell itself (pairs a < b) and 13 of its 26 neighbours.
           for (int s = 0; s < 14; ++s) {
             static const int offsets[14][3] = {{0, 0, 0},  {1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},
                                                {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
                                                {1, 0, 1},  {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
-            const int d = cells_.cell_index(cx + offsets[s][0], cy + offsets[s][1], cz + offsets[s][2]);
+            // Offsets are -1, 0, 1: wrap with a compare, not an integer division.
+            auto wrap_cell = [m](int c) { return c < 0 ? c + m : (c >= m ? c - m : c); };
+            const int d = wrap_cell(cx + offsets[s][0]) + m * (wrap_cell(cy + offsets[s][1]) + m * wrap_cell(cz + offsets[s][2]));
             for (std::int32_t u = start[static_cast<std::size_t>(c)]; u < start[static_cast<std::size_t>(c) + 1]; ++u) {
               const std::int32_t a = order[static_cast<std::size_t>(u)];
               const std::int32_t v0 = s == 0 ? u + 1 : start[static_cast<std::size_t>(d)];

@@ -4,7 +4,7 @@
 #   dense   nu = 0.64   (Z ~ 6)
 # LAMMPS: one process, one core, one thread; per state a warm-up run (not timed) and a timed run,
 # repeated REPEATS times; steps/s = N / X from the last "Loop time of X on 1 procs for N steps",
-# the median over the repeats is reported. swell: see swell_steps_per_second below.
+# the median over the repeats is reported. swell: bench_step from the same state (see below).
 #
 # Usage: bench/peers/run_peers.sh [--steps N] [--warm N] [--repeats R] [--grow 0|1] [--newton off|on]
 #                                 [--states "dilute dense"]
@@ -52,45 +52,20 @@ lammps_steps_per_second() {  # STATE INDEX
     || { echo "run_peers.sh: no 'Loop time ... on 1 procs' line in $log" >&2; return 1; }
 }
 
-# ---------------------------------------------------------------------------------------------
-# PLACEHOLDER: swell_steps_per_second STATE  -- to be wired to a swell benchmark binary that
-# resumes from states/STATE.h5 and times a few thousand steps, like the LAMMPS runs above.
-# Until then (swell has no "resume from state"):
-#   dilute: `swell run examples/paper.toml --set growth.target_volume_fraction=$SWELL_DILUTE_NU`
-#           from t = 0 (default nu 0.06, ~1.3e5 steps of the dilute phase), steps/s from its
-#           summary line "wall time X s (Y steps/s)" (includes start-up, sampling and HDF5 output);
-#   dense:  the mean of swell's own progress rates ("... Y steps/s") printed while make_states.sh
-#           grew the dense state, over the reports with nu >= $SWELL_DENSE_NU_FROM (default 0.62);
-#           this is the growth run near nu = 0.64, not the state itself.
-# Prints steps/s, or "nan" when no figure is available.
-# ---------------------------------------------------------------------------------------------
+# swell steps/s on STATE: build/bench/bench_step resumes from states/STATE.h5 (its own config,
+# growth continuing) and times steps like the LAMMPS runs (median of the repeats, one thread,
+# kernel $SWELL_KERNEL: simd or reference).
+bench_step="${BENCH_STEP:-$root/build/bench/bench_step}"
 swell_steps_per_second() {  # STATE
   local state="$1"
-  case "$state" in
-    dilute)
-      local nu="${SWELL_DILUTE_NU:-0.06}" out="states/swell_dilute.out"
-      "$swell" run "$root/examples/paper.toml" -o "states/swell_dilute_timing.h5" --force --quiet \
-        --threads "$swell_threads" --kernel "$swell_kernel" --set growth.target_volume_fraction="$nu" > "$out"
-      sed -n 's/^wall time .*(\(.*\) steps\/s)$/\1/p' "$out"
-      ;;
-    dense)
-      local log="states/dense.log" from="${SWELL_DENSE_NU_FROM:-0.62}"
-      [[ -f "$log" ]] || { echo nan; return; }
-      if [[ "$swell" -nt "states/dense.h5" ]]; then
-        echo "run_peers.sh: warning: $swell is newer than states/dense.h5: the dense swell figure is from an older binary (rerun make_states.sh --force)" >&2
-      fi
-      awk -v from="$from" '{nu = ""; r = ""; for (i = 1; i <= NF; i++) {if ($i ~ /^nu=/) nu = substr($i, 4); if ($(i + 1) == "steps/s") r = $i}}
-           nu != "" && nu + 0 >= from && r != "" {s += r; n++} END {if (n) printf "%.6g\n", s / n; else print "nan"}' "$log"
-      ;;
-    *) echo nan ;;
-  esac
+  [[ -x "$bench_step" ]] || { echo "run_peers.sh: $bench_step missing (build the project)" >&2; echo nan; return; }
+  SWELL_STATES="$here/states/$state.h5" "$bench_step" \
+    --benchmark_filter="^BM_StepState/$state/$swell_kernel/threads:$swell_threads/" \
+    --benchmark_repetitions="$repeats" --benchmark_report_aggregates_only=true --benchmark_format=csv 2> /dev/null |
+    awk -F, '/_median"/ {printf "%.6g\n", 1e9 / $4; found = 1} END {if (!found) print "nan"}'
 }
 swell_source() {  # STATE: where the swell figure comes from (for the table)
-  case "$1" in
-    dilute) echo "swell run to nu=${SWELL_DILUTE_NU:-0.06} from t=0, summary (threads $swell_threads)" ;;
-    dense) echo "progress rates of make_states.sh for nu>=${SWELL_DENSE_NU_FROM:-0.62} (threads $("$python" -c 'import h5py, sys; print(h5py.File(sys.argv[1], "r").attrs["threads"])' states/dense.h5 2> /dev/null || echo '?'))" ;;
-    *) echo "-" ;;
-  esac
+  echo "bench_step from states/$1.h5, kernel $swell_kernel, threads $swell_threads, median of $repeats"
 }
 
 command -v "$lmp" > /dev/null || { echo "run_peers.sh: no LAMMPS binary '$lmp' (set LMP)" >&2; exit 2; }
@@ -128,4 +103,4 @@ for s in $states; do
     else { wu = sprintf("%.1f", 1e6 / w); ratio = sprintf("%.2f", w / l) }
     printf "%-8s %14.0f %14s %14s %14s %12s\n", s, l, lu, w, wu, ratio }'
 done
-echo "(swell figures: PLACEHOLDER, see swell_steps_per_second in run_peers.sh: $(for s in $states; do printf '%s: %s; ' "$s" "$(swell_source "$s")"; done))"
+echo "(swell: $(swell_source "<state>"))"

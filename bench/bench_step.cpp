@@ -3,7 +3,7 @@
 //  - BM_StepState/<state>/<kernel>/<threads>: from a state file (a run's HDF5 with /final), by
 //    default bench/peers/states/{dilute,dense}.h5 made by bench/peers/make_states.sh, or the
 //    files named in SWELL_STATES (space separated). The state's own config is used, and the
-//    growth continues from the state's solid fraction towards 0.75.
+//    growth continues from the state's solid fraction towards 0.75 (a state at 0.75 relaxes).
 // Run: build/bench/bench_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -50,8 +50,11 @@ std::unique_ptr<Simulation> from_state(const std::string& path, KernelKind kerne
     h5::Handle file = h5::open_file(path);
     config_text = h5::read_attribute_string(file.get(), "config");
   }
-  auto sim = std::make_unique<Simulation>(parse_config(config_text, {"growth.target_volume_fraction=0.75"}), kernel);
+  // Growth goes on to 0.75; a state already there relaxes at constant radius instead.
+  auto sim = std::make_unique<Simulation>(
+      parse_config(config_text, {"growth.target_volume_fraction=0.75", "relaxation.duration=1e6"}), kernel);
   load_final_state(*sim, path, Phase::Growth);
+  if (sim->actual_volume_fraction() >= 0.75 * (1 - 1e-12)) load_final_state(*sim, path, Phase::Relaxation);
   return sim;
 }
 

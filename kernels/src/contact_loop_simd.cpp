@@ -17,7 +17,6 @@ struct Traits<double> {
   static double load(const double* p) { return *p; }
   static double gather(const double* base, const std::int32_t* index) { return base[*index]; }
   static void store(double* p, double v) { *p = v; }
-  static unsigned char bits(bool m) { return m ? 1 : 0; }
 };
 
 template <class A>

@@ -1,4 +1,4 @@
-// The swell command line: `swell run CONFIG.toml ...` and `swell info OUT.h5`.
+// The swell command line: `swell run CONFIG.toml ...`, `swell sweep SWEEP.toml`, `swell info OUT.h5`.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <omp.h>
@@ -11,6 +11,7 @@
 
 #include "info_command.hpp"
 #include "run_command.hpp"
+#include "sweep_command.hpp"
 #include "swell/engine/config.hpp"
 
 int main(int argc, char** argv) {
@@ -33,6 +34,16 @@ int main(int argc, char** argv) {
   CLI::App* info_cmd = app.add_subcommand("info", "print the parameters and summary of a run's HDF5 file");
   info_cmd->add_option("file", info_file, "HDF5 file written by swell run")->required();
 
+  swell::cli::SweepArgs sweep;
+  CLI::App* sweep_cmd = app.add_subcommand("sweep", "run the cases of a sweep file as parallel processes");
+  sweep_cmd->add_option("sweep", sweep.sweep, "sweep file (TOML: base, parameter, values, set)")->required();
+  sweep_cmd->add_option("-j,--jobs", sweep.jobs, "cases run at once (default: one per core)")->check(CLI::PositiveNumber);
+  sweep_cmd->add_option("-o,--output-dir", sweep.output_dir, "directory of the case files (default: out/SWEEP stem)");
+  sweep_cmd->add_option("--set", sweep.overrides, "override a config key in every case (repeatable)");
+  sweep_cmd->add_option("--kernel", sweep.kernel, "contact kernel of every case")->default_val("simd");
+  sweep_cmd->add_flag("--force", sweep.force, "rerun cases whose complete output exists");
+  sweep_cmd->add_flag("--quiet", sweep.quiet, "no progress lines");
+
   CLI::App* keys_cmd = app.add_subcommand("keys", "print every config key with default and unit (Markdown)");
 
   try {
@@ -42,6 +53,7 @@ int main(int argc, char** argv) {
   }
   if (*run_cmd) return swell::cli::run_command(run);
   if (*info_cmd) return swell::cli::info_command(info_file);
+  if (*sweep_cmd) return swell::cli::sweep_command(sweep);
   if (*keys_cmd) {
     std::printf("%s", swell::cli::keys_markdown().c_str());
     return 0;

@@ -1,0 +1,120 @@
+// swell sweep: runs every case as its own process, skips complete cases on a rerun, reruns
+// incomplete ones, and refuses a bad sweep before starting anything.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "swell/engine/hdf5_file.hpp"
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch() {
+  fs::path dir = fs::temp_directory_path() / ("swell_sweep_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+struct Outcome {
+  int code;
+  std::string out, err;
+};
+
+Outcome sweep(const std::string& file, const std::string& out_dir, const std::string& extra = "") {
+  const fs::path dir = scratch();
+  const std::string cmd = std::string("'") + SWELL_BINARY + "' sweep '" + file + "' -j 2 -o '" + out_dir + "' " + extra +
+                          " >'" + (dir / "o.txt").string() + "' 2>'" + (dir / "e.txt").string() + "'";
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_all(dir / "o.txt"), read_all(dir / "e.txt")};
+}
+
+std::string status_of(const fs::path& file) {
+  swell::h5::Handle f = swell::h5::open_file(file.string());
+  swell::h5::Handle s = swell::h5::open_group(f.get(), "summary");
+  return swell::h5::read_attribute_string(s.get(), "status");
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+const char* kTiny =
+    "[system]\nn_per_side = 3\nbox_length = 0.00625\n[growth]\ntarget_volume_fraction = 0.07\n"
+    "[output]\ninterval = 0.002\n";
+
+}  // namespace
+
+TEST(Sweep, RunsEveryCaseAndSkipsCompleteOnesOnRerun) {
+  const fs::path dir = scratch() / "sweep1";
+  fs::create_directories(dir);
+  write(dir / "tiny.toml", kTiny);
+  write(dir / "sweep.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.01, 0.5, 2.0]\n"
+                            "set = [\"rolling.mu=0.05\"]\n");
+  const fs::path out = dir / "out";
+  Outcome r = sweep((dir / "sweep.toml").string(), out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("3 cases, 3 run now, 0 failed"));
+  for (const char* name : {"sliding.mu_0.01", "sliding.mu_0.5", "sliding.mu_2"}) {
+    ASSERT_TRUE(fs::exists(out / (std::string(name) + ".h5"))) << name;
+    EXPECT_EQ(status_of(out / (std::string(name) + ".h5")), "completed");
+  }
+  {  // the case's own value reached the run
+    swell::h5::Handle f = swell::h5::open_file((out / "sliding.mu_0.5.h5").string());
+    swell::h5::Handle g = swell::h5::open_group(f.get(), "parameters/sliding");
+    EXPECT_EQ(swell::h5::read_attribute_double(g.get(), "mu_static"), 0.5);
+    swell::h5::Handle rg = swell::h5::open_group(f.get(), "parameters/rolling");
+    EXPECT_EQ(swell::h5::read_attribute_double(rg.get(), "mu_static"), 0.05);
+  }
+  const auto stamp = fs::last_write_time(out / "sliding.mu_0.5.h5");
+  r = sweep((dir / "sweep.toml").string(), out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("3 cases, 0 run now"));
+  EXPECT_THAT(r.err, HasSubstr("sliding.mu_0.5 done already"));
+  EXPECT_EQ(fs::last_write_time(out / "sliding.mu_0.5.h5"), stamp);
+
+  // A case whose file is incomplete (a run that was killed) runs again; the others are skipped.
+  fs::remove(out / "sliding.mu_2.h5");
+  write(out / "sliding.mu_2.h5", "cut off");
+  r = sweep((dir / "sweep.toml").string(), out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("3 cases, 1 run now"));
+  EXPECT_EQ(status_of(out / "sliding.mu_2.h5"), "completed");
+}
+
+TEST(Sweep, BadCaseIsRefusedBeforeAnythingRuns) {
+  const fs::path dir = scratch() / "sweep2";
+  fs::create_directories(dir);
+  write(dir / "tiny.toml", kTiny);
+  write(dir / "sweep.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.5, -1.0]\n");
+  const fs::path out = dir / "out";
+  Outcome r = sweep((dir / "sweep.toml").string(), out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("case 'sliding.mu_-1'"));
+  EXPECT_THAT(r.err, HasSubstr("out of range"));
+  EXPECT_FALSE(fs::exists(out / "sliding.mu_0.5.h5"));
+  write(dir / "bad.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalue = [1]\n");
+  r = sweep((dir / "bad.toml").string(), out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("unknown key 'value'"));
+}
+
+TEST(Sweep, ShippedSweepFilesAreValid) {
+  // The two sweeps of the study parse and reach the validation of their cases (an invalid
+  // extra override then refuses them before anything runs).
+  for (const char* file : {"sweep_friction.toml", "sweep_rolling.toml"}) {
+    const Outcome r = sweep((fs::path(SWELL_SOURCE_DIR) / "examples" / file).string(), (scratch() / "never").string(),
+                            "--set growth.rate=-1");
+    EXPECT_EQ(r.code, 2) << file;
+    EXPECT_THAT(r.err, HasSubstr("growth.rate = -1 is out of range")) << file;
+  }
+}

@@ -1,0 +1,33 @@
+#pragma once
+#include <string>
+#include <vector>
+
+namespace swell::cli {
+
+struct SweepArgs {
+  std::string sweep, output_dir;
+  std::vector<std::string> overrides;  // applied to every case, after the sweep's own
+  int jobs = 0;                        // parallel cases; 0: one per core
+  bool force = false, quiet = false;
+  std::string kernel = "simd";
+};
+
+// One case of a sweep: its name and its --set overrides.
+struct SweepCase {
+  std::string name;
+  std::vector<std::string> overrides;
+};
+
+struct SweepPlan {
+  std::string base_config;  // absolute path
+  std::string parameter;    // the swept key
+  std::vector<SweepCase> cases;
+};
+
+// Reads a sweep file (docs in examples/sweep_friction.toml). Throws ConfigError.
+SweepPlan read_sweep(const std::string& path);
+
+// Exit codes: 0 every case completed, 2 bad input, 3 a case failed, 128 + signal interrupted.
+int sweep_command(const SweepArgs& args);
+
+}  // namespace swell::cli

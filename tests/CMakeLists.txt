@@ -31,3 +31,5 @@ add_test(NAME PlotSweep.WritesNonEmptyFigures
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_sweep_test.sh $<TARGET_FILE:swell> $<TARGET_FILE:swell-fit>
           ${PROJECT_SOURCE_DIR}/tools/plot_sweep.py)
 set_tests_properties(PlotSweep.WritesNonEmptyFigures PROPERTIES LABELS unit TIMEOUT 300)
+add_test(NAME Reproduce.TinyStudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(Reproduce.TinyStudyEndToEnd PROPERTIES LABELS unit TIMEOUT 600)

@@ -1,0 +1,189 @@
+#!/usr/bin/python3
+"""Writes the reproduction report (Markdown) of the two sweeps of the study.
+
+    tools/reproduction_report.py --friction out/sweep_friction --rolling out/sweep_rolling \
+        --figures docs/figures --report docs/reproduction.md --wall-time 1234 [--fit-tool build/tools/swell-fit]
+
+For each sweep: the figures (made by tools/plot_sweep.py beforehand, in --figures), a table of
+the fitted parameters per run, and the measured answers to the study's questions: does e at a
+given p d/k1 grow with the swept coefficient, do the curves for large coefficients collapse,
+does the influence shrink at high pressure, and where is the soft wave (the steepest fall of e
+per decade of p) relative to p d/k1 = phi_f.
+"""
+import argparse
+import glob
+import json
+import os
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+
+PROBES = [1e-4, 1e-3, 1e-2, 1e-1]  # p d/k1 at which e is compared
+
+
+def swept(f, parameter):
+    section, key = parameter.split(".", 1)
+    return float(f["parameters"][section].attrs["mu_static" if key == "mu" else key])
+
+
+def load(path, parameter):
+    with h5py.File(path, "r") as f:
+        s = f["series"]
+        g = s["phase"][()] == 1
+        run = {
+            "path": path,
+            "name": os.path.splitext(os.path.basename(path))[0],
+            "value": swept(f, parameter),
+            "pd": s["pressure_dimensionless"][()][g],
+            "e": s["void_ratio"][()][g],
+            "phi_f": float(f["parameters"]["normal"].attrs["phi_f"]),
+            "wall": float(f["summary"].attrs["wall_time"]),
+            "steps": int(f["summary"].attrs["steps"]),
+            "final_p": float(f["summary"].attrs["pressure"]),
+            "final_z": float(f["summary"].attrs["coordination"]),
+        }
+    return run
+
+
+def e_at(run, probe):
+    """e at p d/k1 = probe: the mean of the samples within a factor 10^0.05 of it (noise)."""
+    pd, e = run["pd"], run["e"]
+    m = (pd > probe / 10**0.05) & (pd < probe * 10**0.05)
+    return float(np.mean(e[m])) if m.any() else float("nan")
+
+
+def soft_wave(run):
+    """p d/k1 where e falls fastest per decade of pressure (smoothed over 0.2 decades)."""
+    pd, e = run["pd"], run["e"]
+    m = pd > 1e-5 * pd[-1]
+    pd, e = pd[m], e[m]
+    if len(pd) < 20:
+        return float("nan")
+    grid = np.linspace(np.log10(pd.min()), np.log10(pd.max()), 60)
+    means = np.array([np.mean(e[np.abs(np.log10(pd) - x) < 0.1]) if np.any(np.abs(np.log10(pd) - x) < 0.1)
+                      else np.nan for x in grid])
+    slope = np.gradient(means, grid)
+    if np.all(np.isnan(slope)):
+        return float("nan")
+    return float(10 ** grid[np.nanargmin(slope)])
+
+
+def fits(tool, paths):
+    out = subprocess.run([tool, "--json", *paths], capture_output=True, text=True)
+    if out.stderr:
+        print(out.stderr.strip(), file=sys.stderr)
+    try:
+        rows = json.loads(out.stdout)
+    except json.JSONDecodeError:
+        rows = []
+    return {os.path.splitext(os.path.basename(r["file"]))[0]: r for r in rows}
+
+
+def trend(values):
+    d = np.diff([v for v in values if np.isfinite(v)])
+    if len(d) == 0:
+        return "not measurable"
+    if np.all(d > 0):
+        return "rises at every step"
+    if np.all(d < 0):
+        return "falls at every step"
+    return f"rises in {int(np.sum(d > 0))} of {len(d)} steps"
+
+
+def section(title, symbol, parameter, directory, figures, tool):
+    paths = sorted(glob.glob(os.path.join(directory, "*.h5")))
+    runs = sorted((load(p, parameter) for p in paths), key=lambda r: r["value"])
+    if not runs:
+        return f"## {title}\n\nNo runs in `{directory}`.\n", []
+    fitted = fits(tool, [r["path"] for r in runs])
+    prefix = os.path.basename(directory.rstrip("/"))
+    rel = os.path.relpath(figures, os.path.dirname(os.path.abspath(ARGS.report)))
+    lines = [f"## {title}", ""]
+    for fig, what in [("e_vs_p", "e against p d/k1"), ("coordination", "Z and Z* against nu"),
+                      ("kinetic", "kinetic energy against t")]:
+        lines.append(f"![{what}]({rel}/{prefix}_{fig}.png)")
+    lines += ["", f"Fits e = c1 exp(-p/h1) + c2 exp(-p/h2) (p in 1e8 Pa, growth phase, p above 1e-3 of the final "
+                  "pressure; standard errors from the Jacobian) and the one-exponential fit for comparison:", "",
+              f"| {symbol} | points | c1 | h1 | c2 | h2 | RMS | R^2 | one exp: c | h | RMS |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        f = fitted.get(r["name"])
+        if not f:
+            lines.append(f"| {r['value']:g} | fit failed | | | | | | | | | |")
+            continue
+        q, o = f["two_exponentials"], f["one_exponential"]
+        pm = lambda x: f"{x['value']:.4g} ± {x['error']:.2g}"  # noqa: E731
+        lines.append(f"| {r['value']:g} | {f['points']} | {pm(q['c1'])} | {pm(q['h1'])} | {pm(q['c2'])} | {pm(q['h2'])} | "
+                     f"{q['rms']:.3g} | {q['r_squared']:.4f} | {o['c']['value']:.4g} | {o['h']['value']:.4g} | {o['rms']:.3g} |")
+    lines += ["", f"e at fixed dimensionless pressure (mean of the samples within ±0.05 decades):", "",
+              f"| {symbol} | " + " | ".join(f"p d/k1 = {p:g}" for p in PROBES) + " | soft wave at p d/k1 | final p | final Z |",
+              "|---|" + "---|" * (len(PROBES) + 3)]
+    for r in runs:
+        lines.append(f"| {r['value']:g} | " + " | ".join(f"{e_at(r, p):.4f}" for p in PROBES) +
+                     f" | {soft_wave(r):.3g} | {r['final_p']:.4g} | {r['final_z']:.3f} |")
+    # The study's questions, measured.
+    answers = []
+    for p in PROBES:
+        answers.append(f"- e at p d/k1 = {p:g} {trend([e_at(r, p) for r in runs])} as {symbol} grows.")
+    def spread(p):
+        values = [v for v in (e_at(r, p) for r in runs) if np.isfinite(v)]
+        return max(values) - min(values) if len(values) >= 2 else float("nan")
+
+    spreads = [spread(p) for p in PROBES]
+    text = ", ".join(f"{s:.4f} at {p:g}" if np.isfinite(s) else f"n/a at {p:g}" for s, p in zip(spreads, PROBES))
+    finite = [s for s in spreads if np.isfinite(s)]
+    if len(finite) >= 2:
+        verdict = " — it shrinks towards high pressure." if finite[-1] < max(finite[:-1]) else \
+            " — it does not shrink towards high pressure."
+    else:
+        verdict = "."
+    answers.append("- spread of e across the sweep (max - min): " + text + verdict)
+    if len(runs) >= 3:
+        top = runs[-3:]
+        gap = max(abs(e_at(a, 1e-2) - e_at(b, 1e-2)) for a in top for b in top)
+        names = ", ".join("%g" % r["value"] for r in top)
+        answers.append(f"- the three largest values ({names}) differ by at most "
+                       f"{gap:.4f} in e at p d/k1 = 0.01 (the whole sweep: {spreads[2]:.4f}).")
+    waves = [soft_wave(r) for r in runs]
+    answers.append(f"- soft wave (steepest fall of e per decade): p d/k1 = " + ", ".join(f"{w:.3g}" for w in waves) +
+                   f" (phi_f = {runs[0]['phi_f']:g}).")
+    lines += ["", "Measured answers:", ""] + answers + [""]
+    return "\n".join(lines), runs
+
+
+def main():
+    global ARGS
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--friction", required=True)
+    ap.add_argument("--rolling", required=True)
+    ap.add_argument("--figures", required=True)
+    ap.add_argument("--report", required=True)
+    ap.add_argument("--wall-time", type=float, default=float("nan"), help="seconds the whole reproduction took")
+    ap.add_argument("--fit-tool", default=os.path.join(os.path.dirname(__file__), "..", "build", "tools", "swell-fit"))
+    ap.add_argument("--notes", default="", help="a Markdown file with the discussion, appended verbatim")
+    ARGS = ap.parse_args()
+    friction, fr = section("Friction sweep (mu, at mu_r = mu_o = 0.1)", "mu", "sliding.mu", ARGS.friction, ARGS.figures,
+                           ARGS.fit_tool)
+    rolling, rr = section("Rolling and torsion sweep (mu_r = mu_o, at mu = 1)", "mu_r", "rolling.mu", ARGS.rolling,
+                          ARGS.figures, ARGS.fit_tool)
+    runs = fr + rr
+    cpu = sum(r["wall"] for r in runs)
+    text = ["# Reproduction of the swelling study", "",
+            "Made by `tools/reproduce.sh`: both sweeps (`examples/sweep_friction.toml`, `examples/sweep_rolling.toml`), "
+            "the fit of every run (`swell-fit`), every figure (`tools/plot_sweep.py`) and this report "
+            "(`tools/reproduction_report.py`).", "",
+            f"Wall time of the whole reproduction: **{ARGS.wall_time:.0f} s** ({len(runs)} runs; "
+            f"{cpu:.0f} s of run time in all, {sum(r['steps'] for r in runs)} steps).", "",
+            friction, rolling]
+    if ARGS.notes and os.path.exists(ARGS.notes):
+        text += [open(ARGS.notes).read()]
+    os.makedirs(os.path.dirname(os.path.abspath(ARGS.report)), exist_ok=True)
+    with open(ARGS.report, "w") as out:
+        out.write("\n".join(text) + "\n")
+    print(ARGS.report)
+
+
+if __name__ == "__main__":
+    main()

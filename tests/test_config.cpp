@@ -328,8 +328,8 @@ INSTANTIATE_TEST_SUITE_P(
         RangeCase{"torsion.mu_static", "-0.1", ">= 0"}, RangeCase{"torsion.mu_dynamic", "-0.1", ">= 0"},
         RangeCase{"damping.background", "-1", ">= 0"}, RangeCase{"damping.background_rotational", "-1", ">= 0"},
         RangeCase{"output.interval", "0", "> 0"}, RangeCase{"neighbor.skin", "0", "> 0 and <= 4"},
-        RangeCase{"neighbor.skin", "5", "> 0 and <= 4"}, RangeCase{"safety.max_overlap", "0", "> 0 and <= 1"},
-        RangeCase{"safety.max_overlap", "1.5", "> 0 and <= 1"}),
+        RangeCase{"neighbor.skin", "5", "> 0 and <= 4"}, RangeCase{"safety.max_overlap", "0", "> 0 and <= 2"},
+        RangeCase{"safety.max_overlap", "2.5", "> 0 and <= 2"}),
     [](const ::testing::TestParamInfo<RangeCase>& param_info) {
       std::string name = param_info.param.key + "_" + std::to_string(param_info.index);
       for (char& ch : name)
@@ -347,7 +347,7 @@ TEST(ConfigRangeLimits, OutOfRangeMuAliasIsRejected) {
 
 TEST(ConfigRangeLimits, BoundaryValuesInsideTheRangeAreAccepted) {
   EXPECT_NO_THROW(parse_config("", {"normal.kc=0", "normal.gamma=0", "sliding.mu=0", "damping.background=0",
-                                    "neighbor.skin=4", "safety.max_overlap=1", "time.steps_per_contact=1e6"}));
+                                    "neighbor.skin=4", "safety.max_overlap=2", "time.steps_per_contact=1e6"}));
   EXPECT_NO_THROW(parse_config("", {"normal.k1=100"}));  // k1 == k2_hat: the plain linear spring (N1)
 }
 

@@ -450,13 +450,13 @@ TEST(Safety, OverlapBeyondTheLimitThrowsNamingTheParticles) {
   swell::Simulation sim = lattice_at_rest();
   auto& p = sim.mutable_particles();
   const double s = sim.lattice_spacing(), a = p.radius[0];
-  p.x[0] += s - 2 * a + 0.6 * a;  // overlap 0.6 a > safety.max_overlap = 0.5 of the smaller radius
+  p.x[0] += s - 2 * a + 1.2 * a;  // overlap 1.2 a > safety.max_overlap = 1 (the default) of the smaller radius
   try {
     sim.refresh();
     ADD_FAILURE() << "no NumericalError";
   } catch (const swell::NumericalError& e) {
     EXPECT_THAT(e.what(), ::testing::AllOf(::testing::HasSubstr("between particles 0 and 1"),
-                                           ::testing::HasSubstr("safety.max_overlap = 0.5")));
+                                           ::testing::HasSubstr("safety.max_overlap = 1 ")));
   }
 }
 

@@ -165,8 +165,8 @@ const std::vector<Field>& fields() {
                      Range{0.0, 4.0, true, false}));
     t.push_back(real("safety", "max_overlap", "smaller radius",
                      "stop the run when an overlap exceeds this fraction of the smaller radius",
-                     [](Config& c) -> double& { return c.safety.max_overlap; }, constant(0.5),
-                     Range{0.0, 1.0, true, false}));
+                     [](Config& c) -> double& { return c.safety.max_overlap; }, constant(1.0),
+                     Range{0.0, 2.0, true, false}));
     {
       Field f;
       f.info = {"contact", "lever", "", "lever L of rolling and torsion: effective_diameter (d_ij) or half_effective_diameter"};

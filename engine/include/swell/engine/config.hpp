@@ -62,7 +62,10 @@ struct NeighborConfig {
 };
 
 struct SafetyConfig {
-  double max_overlap = 0.5;  // stop when an overlap exceeds this fraction of the smaller radius
+  // Stop when an overlap exceeds this fraction of the smaller radius. At 1 the centre of the
+  // smaller sphere reaches the surface of the other: a blow-up, not a dense packing. (The study's
+  // high-friction runs reach overlaps of 0.5-0.6 radii at nu = 0.73-0.75 legitimately.)
+  double max_overlap = 1.0;
 };
 
 struct Config {

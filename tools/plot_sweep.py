@@ -4,8 +4,8 @@
     tools/plot_sweep.py --parameter sliding.mu --prefix friction --output-dir docs/figures out/sweep_friction/*.h5
 
 writes, for the runs given (one curve per run, legend = the swept value):
-  PREFIX_e_vs_p.png         void ratio e against p d/k1 (logarithmic axis), growth phase from
-                            1e-6 of the final pressure on
+  PREFIX_e_vs_p.png         void ratio e against p d/k1 (logarithmic axis), the compression
+                            branch of the growth phase (after p last fell below 1e-5 of its end)
   PREFIX_coordination.png   Z and Z* against the solid fraction nu
   PREFIX_kinetic.png        translational and rotational kinetic energy against time
   PREFIX_fit_CASE.png       e against p for each run with its two-exponential fit (swell-fit)
@@ -91,9 +91,13 @@ def main():
 
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     for run, c in zip(runs, colors):
-        # The gas stage (p~ fluctuating around 0) is left out: from 1e-6 of the final pressure on.
+        # The compression branch only: the growth samples after the last one whose pressure was
+        # below 1e-5 of the final pressure (before that: the gas stage, p fluctuating near 0).
         pd = run["pressure_dimensionless"]
-        g = (run["phase"] == 1) & (pd > 1e-6 * pd[run["phase"] == 1][-1])
+        growth = np.flatnonzero(run["phase"] == 1)
+        low = growth[pd[growth] < 1e-5 * pd[growth[-1]]]
+        g = np.zeros(len(pd), bool)
+        g[growth[growth > (low[-1] if len(low) else -1)]] = True
         ax.semilogx(run["pressure_dimensionless"][g], run["void_ratio"][g], color=c, label=label(args.parameter, run["value"]))
     ax.set_xlabel(r"dimensionless pressure $p\,d/k_1$")
     ax.set_ylabel(r"void ratio $e = 1/\nu - 1$")

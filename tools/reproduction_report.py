@@ -7,8 +7,8 @@
 For each sweep: the figures (made by tools/plot_sweep.py beforehand, in --figures), a table of
 the fitted parameters per run, and the measured answers to the study's questions: does e at a
 given p d/k1 grow with the swept coefficient, do the curves for large coefficients collapse,
-does the influence shrink at high pressure, and where is the soft wave (the steepest fall of e
-per decade of p) relative to p d/k1 = phi_f.
+does the influence shrink at high pressure, and where is the soft wave (the crossover between
+the two fitted regimes) relative to p d/k1 = phi_f.
 """
 import argparse
 import glob
@@ -37,6 +37,7 @@ def load(path, parameter):
             "name": os.path.splitext(os.path.basename(path))[0],
             "value": swept(f, parameter),
             "pd": s["pressure_dimensionless"][()][g],
+            "p": s["pressure"][()][g],
             "e": s["void_ratio"][()][g],
             "phi_f": float(f["parameters"]["normal"].attrs["phi_f"]),
             "wall": float(f["summary"].attrs["wall_time"]),
@@ -54,20 +55,23 @@ def e_at(run, probe):
     return float(np.mean(e[m])) if m.any() else float("nan")
 
 
-def soft_wave(run):
-    """p d/k1 where e falls fastest per decade of pressure (smoothed over 0.2 decades)."""
-    pd, e = run["pd"], run["e"]
-    m = pd > 1e-5 * pd[-1]
-    pd, e = pd[m], e[m]
-    if len(pd) < 20:
+def dimensionless(run, p):
+    """p d/k1 for a pressure p, with d = 2a of the sample whose pressure is nearest."""
+    k = int(np.argmin(np.abs(run["p"] - p)))
+    return p * run["pd"][k] / run["p"][k] if run["p"][k] != 0 else float("nan")
+
+
+def soft_wave(run, fit):
+    """The pressure where the two fitted regimes take over from each other: the two terms of
+    -de/dp = (c1/h1) exp(-p/h1) + (c2/h2) exp(-p/h2) are equal there (h1 < h2)."""
+    if not fit:
         return float("nan")
-    grid = np.linspace(np.log10(pd.min()), np.log10(pd.max()), 60)
-    means = np.array([np.mean(e[np.abs(np.log10(pd) - x) < 0.1]) if np.any(np.abs(np.log10(pd) - x) < 0.1)
-                      else np.nan for x in grid])
-    slope = np.gradient(means, grid)
-    if np.all(np.isnan(slope)):
+    q = fit["two_exponentials"]
+    c1, h1, c2, h2 = (q[k]["value"] for k in ("c1", "h1", "c2", "h2"))
+    if not (c1 > 0 and c2 > 0 and h2 > h1):
         return float("nan")
-    return float(10 ** grid[np.nanargmin(slope)])
+    p = np.log((c1 * h2) / (c2 * h1)) / (1.0 / h1 - 1.0 / h2)
+    return dimensionless(run, p) if p > 0 else float("nan")
 
 
 def fits(tool, paths):
@@ -118,11 +122,14 @@ def section(title, symbol, parameter, directory, figures, tool):
         lines.append(f"| {r['value']:g} | {f['points']} | {pm(q['c1'])} | {pm(q['h1'])} | {pm(q['c2'])} | {pm(q['h2'])} | "
                      f"{q['rms']:.3g} | {q['r_squared']:.4f} | {o['c']['value']:.4g} | {o['h']['value']:.4g} | {o['rms']:.3g} |")
     lines += ["", f"e at fixed dimensionless pressure (mean of the samples within ±0.05 decades):", "",
-              f"| {symbol} | " + " | ".join(f"p d/k1 = {p:g}" for p in PROBES) + " | soft wave at p d/k1 | final p | final Z |",
-              "|---|" + "---|" * (len(PROBES) + 3)]
+              f"| {symbol} | " + " | ".join(f"p d/k1 = {p:g}" for p in PROBES) +
+              " | h1 d/k1 | h2 d/k1 | crossover p d/k1 | final p | final Z |",
+              "|---|" + "---|" * (len(PROBES) + 5)]
     for r in runs:
+        f = fitted.get(r["name"])
+        h = [dimensionless(r, f["two_exponentials"][k]["value"]) if f else float("nan") for k in ("h1", "h2")]
         lines.append(f"| {r['value']:g} | " + " | ".join(f"{e_at(r, p):.4f}" for p in PROBES) +
-                     f" | {soft_wave(r):.3g} | {r['final_p']:.4g} | {r['final_z']:.3f} |")
+                     f" | {h[0]:.3g} | {h[1]:.3g} | {soft_wave(r, f):.3g} | {r['final_p']:.4g} | {r['final_z']:.3f} |")
     # The study's questions, measured.
     answers = []
     for p in PROBES:
@@ -146,9 +153,9 @@ def section(title, symbol, parameter, directory, figures, tool):
         names = ", ".join("%g" % r["value"] for r in top)
         answers.append(f"- the three largest values ({names}) differ by at most "
                        f"{gap:.4f} in e at p d/k1 = 0.01 (the whole sweep: {spreads[2]:.4f}).")
-    waves = [soft_wave(r) for r in runs]
-    answers.append(f"- soft wave (steepest fall of e per decade): p d/k1 = " + ", ".join(f"{w:.3g}" for w in waves) +
-                   f" (phi_f = {runs[0]['phi_f']:g}).")
+    waves = [soft_wave(r, fitted.get(r["name"])) for r in runs]
+    answers.append("- soft wave (where the two fitted regimes take over from each other): p d/k1 = " +
+                   ", ".join(f"{w:.3g}" for w in waves) + f" (phi_f = {runs[0]['phi_f']:g}).")
     lines += ["", "Measured answers:", ""] + answers + [""]
     return "\n".join(lines), runs
 
@@ -174,8 +181,9 @@ def main():
             "Made by `tools/reproduce.sh`: both sweeps (`examples/sweep_friction.toml`, `examples/sweep_rolling.toml`), "
             "the fit of every run (`swell-fit`), every figure (`tools/plot_sweep.py`) and this report "
             "(`tools/reproduction_report.py`).", "",
-            f"Wall time of the whole reproduction: **{ARGS.wall_time:.0f} s** ({len(runs)} runs; "
-            f"{cpu:.0f} s of run time in all, {sum(r['steps'] for r in runs)} steps).", "",
+            f"Wall time of this invocation of `tools/reproduce.sh`: **{ARGS.wall_time:.0f} s** (runs whose complete "
+            f"output existed were skipped). The {len(runs)} runs' own wall times add up to {cpu:.0f} s "
+            f"({sum(r['steps'] for r in runs)} steps; each run on one core, cases two at a time on two cores).", "",
             friction, rolling]
     if ARGS.notes and os.path.exists(ARGS.notes):
         text += [open(ARGS.notes).read()]

@@ -9,7 +9,7 @@ trap 'rm -rf "$dir"' EXIT
 bash "$root/tools/reproduce.sh" --tiny --jobs 2 --out "$dir" --report "$dir/report.md" > "$dir/log.txt" 2>&1 \
   || { cat "$dir/log.txt"; exit 1; }
 report="$dir/report.md"
-grep -q "Wall time of the whole reproduction" "$report"
+grep -q "Wall time of this invocation of .tools/reproduce.sh." "$report"
 for v in 0.01 0.1 0.2 0.5 1 2; do grep -q "^| $v | " "$report" || { echo "no row for mu = $v"; exit 1; }; done
 for v in 0 0.01 0.02 0.05 0.1 0.2; do grep -q "^| $v | " "$report" || { echo "no row for mu_r = $v"; exit 1; }; done
 grep -o '](figures/[^)]*)' "$report" | sed 's/](\(.*\))/\1/' | while read -r f; do

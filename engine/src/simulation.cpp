@@ -412,6 +412,7 @@ void Simulation::refresh() {
 
 void Simulation::reorder(const std::vector<std::int32_t>& order) {
   particles_.permute(order);
+  next_reorder_step_ = steps_ + kReorderInterval;  // the caller's order, not the cells'
   rebuild_pairs();
 }
 

@@ -13,6 +13,7 @@
 #include <random>
 #include <vector>
 
+#include "one_pair_loop.hpp"
 #include "swell/kernels/params.hpp"
 #include "swell/kernels/reference.hpp"
 
@@ -948,29 +949,13 @@ TEST(ContactIdentities, TranslatingThePairChangesNothing) {
     ref::History histories[2];
     for (int pass = 0; pass < 2; ++pass) {
       const Vec3 b = rj + (pass ? shift : Vec3::Zero()), a = b + c.branch;
-      double x[2] = {a.x(), b.x()}, y[2] = {a.y(), b.y()}, z[2] = {a.z(), b.z()};
-      double vx[2] = {c.bi.velocity.x(), c.bj.velocity.x()}, vy[2] = {c.bi.velocity.y(), c.bj.velocity.y()},
-             vz[2] = {c.bi.velocity.z(), c.bj.velocity.z()};
-      double wx[2] = {c.bi.angular_velocity.x(), c.bj.angular_velocity.x()},
-             wy[2] = {c.bi.angular_velocity.y(), c.bj.angular_velocity.y()},
-             wz[2] = {c.bi.angular_velocity.z(), c.bj.angular_velocity.z()};
-      double radius[2] = {c.bi.radius, c.bj.radius};
-      std::int32_t pi[1] = {0}, pj[1] = {1};
-      const auto& h = c.history;
-      double mo = h.max_overlap, sx = h.sliding_spring.x(), sy = h.sliding_spring.y(), sz = h.sliding_spring.z(),
-             rx = h.rolling_spring.x(), ry = h.rolling_spring.y(), rz = h.rolling_spring.z(), ox = h.torsion_spring.x(),
-             oy = h.torsion_spring.y(), oz = h.torsion_spring.z();
-      double fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, fn, ov;
-      std::uint8_t flags;
-      ref::contact_loop({x, y, z, vx, vy, vz, wx, wy, wz, radius}, {pi, pj}, {&mo, &sx, &sy, &sz, &rx, &ry, &rz, &ox, &oy, &oz},
-                        {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &fn, &ov, &flags}, 0, 1, 100.0, p, 1e-6);
-      results[pass].force_i = Vec3(fx, fy, fz);
-      results[pass].torque_i = Vec3(tix, tiy, tiz);
-      results[pass].torque_j = Vec3(tjx, tjy, tjz);
-      results[pass].normal_force = fn;
-      results[pass].flags = flags;
-      histories[pass].max_overlap = mo;
-      histories[pass].sliding_spring = Vec3(sx, sy, sz);
+      const auto r = swell::testing::contact_loop_one_pair(a, b, c.bi, c.bj, c.history, 100.0, p, 1e-6);
+      results[pass].force_i = r.force_i;
+      results[pass].torque_i = r.torque_i;
+      results[pass].torque_j = r.torque_j;
+      results[pass].normal_force = r.normal_force;
+      results[pass].flags = r.flags;
+      histories[pass] = r.history;
     }
     const double f = results[0].force_i.norm(), t = results[0].torque_i.norm();
     // The shifted positions are rounded: the branch vector changes by a few ulp of the

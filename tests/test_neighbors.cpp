@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "one_pair_loop.hpp"
 #include "swell/engine/cell_list.hpp"
 #include "swell/engine/config.hpp"
 #include "swell/engine/contact_table.hpp"
@@ -451,21 +452,8 @@ struct LoopResult {
 
 LoopResult loop_one(const Vec3& ri, const Vec3& rj, const ref::Body& bi, const ref::Body& bj, const ref::History& h,
                     double L, const swell::kernels::ContactParams& params) {
-  double x[2] = {ri.x(), rj.x()}, y[2] = {ri.y(), rj.y()}, z[2] = {ri.z(), rj.z()};
-  double vx[2] = {bi.velocity.x(), bj.velocity.x()}, vy[2] = {bi.velocity.y(), bj.velocity.y()},
-         vz[2] = {bi.velocity.z(), bj.velocity.z()};
-  double wx[2] = {bi.angular_velocity.x(), bj.angular_velocity.x()}, wy[2] = {bi.angular_velocity.y(), bj.angular_velocity.y()},
-         wz[2] = {bi.angular_velocity.z(), bj.angular_velocity.z()};
-  double radius[2] = {bi.radius, bj.radius};
-  std::int32_t pi[1] = {0}, pj[1] = {1};
-  double mo = h.max_overlap, sx = h.sliding_spring.x(), sy = h.sliding_spring.y(), sz = h.sliding_spring.z(),
-         rx = h.rolling_spring.x(), ry = h.rolling_spring.y(), rz = h.rolling_spring.z(), ox = h.torsion_spring.x(),
-         oy = h.torsion_spring.y(), oz = h.torsion_spring.z();
-  double fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, fn, ov;
-  std::uint8_t flags;
-  ref::contact_loop({x, y, z, vx, vy, vz, wx, wy, wz, radius}, {pi, pj}, {&mo, &sx, &sy, &sz, &rx, &ry, &rz, &ox, &oy, &oz},
-                    {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &fn, &ov, &flags}, 0, 1, L, params, 1e-6);
-  return {Vec3(fx, fy, fz), Vec3(tix, tiy, tiz), Vec3(tjx, tjy, tjz), mo, Vec3(sx, sy, sz), flags};
+  const auto r = swell::testing::contact_loop_one_pair(ri, rj, bi, bj, h, L, params, 1e-6);
+  return {r.force_i, r.torque_i, r.torque_j, r.history.max_overlap, r.history.sliding_spring, r.flags};
 }
 
 TEST(PeriodicBoundary, PairAcrossTheBoundaryActsLikeThePairInside) {

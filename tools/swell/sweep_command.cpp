@@ -64,7 +64,7 @@ std::string last_progress(const fs::path& log) {
 
 }  // namespace
 
-SweepPlan read_sweep(const std::string& path) {
+SweepPlan read_sweep(const std::string& path, const std::vector<std::string>& extra) {
   const std::string text = read_text_file(path);
   toml::table root;
   try {
@@ -106,6 +106,7 @@ SweepPlan read_sweep(const std::string& path) {
     if (seen[c.name]++) throw ConfigError(fmt::format("sweep {}: two cases are named '{}'", path, c.name));
     c.overrides = common;
     c.overrides.push_back(plan.parameter + "=" + value);
+    c.overrides.insert(c.overrides.end(), extra.begin(), extra.end());
     plan.cases.push_back(c);
   }
   // Every case must be a valid run before any starts.
@@ -122,12 +123,8 @@ SweepPlan read_sweep(const std::string& path) {
 
 int sweep_command(const SweepArgs& args) {
   SweepPlan plan;
-  std::vector<std::string> extra = args.overrides;
   try {
-    plan = read_sweep(args.sweep);
-    for (auto& c : plan.cases) c.overrides.insert(c.overrides.end(), extra.begin(), extra.end());
-    const std::string base_text = read_text_file(plan.base_config);
-    for (const auto& c : plan.cases) parse_config(base_text, c.overrides, plan.base_config);
+    plan = read_sweep(args.sweep, args.overrides);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "swell: %s\n", e.what());
     return 2;

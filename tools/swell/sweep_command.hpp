@@ -24,8 +24,9 @@ struct SweepPlan {
   std::vector<SweepCase> cases;
 };
 
-// Reads a sweep file (docs in examples/sweep_friction.toml). Throws ConfigError.
-SweepPlan read_sweep(const std::string& path);
+// Reads a sweep file (docs in examples/sweep_friction.toml); `extra` overrides are added to every
+// case after its own, and every case is validated as the run it will be. Throws ConfigError.
+SweepPlan read_sweep(const std::string& path, const std::vector<std::string>& extra = {});
 
 // Exit codes: 0 every case completed, 2 bad input, 3 a case failed, 128 + signal interrupted.
 int sweep_command(const SweepArgs& args);

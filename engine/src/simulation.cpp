@@ -171,6 +171,18 @@ struct Kinematics {
         inv_mass(p.inv_mass.data()), inv_inertia(p.inv_inertia.data()) {}
 };
 
+// B1, B2: the background damping of particle i starts its force and torque sums.
+inline void background_damping(const Kinematics& k, std::size_t i, double vx, double vy, double vz, double wx,
+                               double wy, double wz, double r, double gamma_b, double gamma_br) {
+  k.fx[i] = -gamma_b * vx;
+  k.fy[i] = -gamma_b * vy;
+  k.fz[i] = -gamma_b * vz;
+  const double c = -gamma_br * r * r;
+  k.tx[i] = c * wx;
+  k.ty[i] = c * wy;
+  k.tz[i] = c * wz;
+}
+
 // I1 first half: half kick, drift, growth (G3, mass and inertia from the new radius as
 // Particles::set_radius computes them) and B1/B2 at the half-step velocity as the start of the
 // force sum. Returns the largest squared speed, for the pair-list test.
@@ -201,13 +213,7 @@ double kick_drift_grow(Kinematics k, std::size_t n, double half, double dt, doub
       k.inv_mass[i] = 1.0 / m;
       k.inv_inertia[i] = 1.0 / (0.4 * m * r * r);
     }
-    k.fx[i] = -gamma_b * vx;
-    k.fy[i] = -gamma_b * vy;
-    k.fz[i] = -gamma_b * vz;
-    const double c = -gamma_br * r * r;
-    k.tx[i] = c * wx;
-    k.ty[i] = c * wy;
-    k.tz[i] = c * wz;
+    background_damping(k, i, vx, vy, vz, wx, wy, wz, r, gamma_b, gamma_br);
     max_speed_sq = std::max(max_speed_sq, vx * vx + vy * vy + vz * vz);
   }
   return max_speed_sq;
@@ -231,19 +237,11 @@ double second_kick(Kinematics k, std::size_t n, double half) {
 }  // namespace
 
 void Simulation::compute_forces(double dt) {
-  Particles& p = particles_;
-  const std::size_t n = p.size();
   const double gb = damping_on() ? config_.damping.background : 0.0;
   const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
-  for (std::size_t k = 0; k < n; ++k) {  // B1, B2
-    p.fx[k] = -gb * p.vx[k];
-    p.fy[k] = -gb * p.vy[k];
-    p.fz[k] = -gb * p.vz[k];
-    const double c = -gbr * p.radius[k] * p.radius[k];
-    p.tx[k] = c * p.wx[k];
-    p.ty[k] = c * p.wy[k];
-    p.tz[k] = c * p.wz[k];
-  }
+  const Kinematics k(particles_);
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    background_damping(k, i, k.vx[i], k.vy[i], k.vz[i], k.wx[i], k.wy[i], k.wz[i], k.radius[i], gb, gbr);
   add_contact_forces(dt);
 }
 

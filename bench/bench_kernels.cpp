@@ -7,14 +7,20 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
+#include <xsimd/xsimd.hpp>
 
 #include "swell/kernels/contact_loop.hpp"
+#include "swell/kernels/packed.hpp"
 #include "swell/kernels/reference.hpp"
 
 using namespace swell::kernels;
 
 namespace {
+
+template <class T>
+using Aligned64 = xsimd::aligned_allocator<T, 64>;
 
 // m touching pairs of distinct particles with random normals, overlaps up to delta*,
 // velocities and springs: the dense phase's mix of sticking and sliding contacts.
@@ -87,11 +93,20 @@ void BM_SimdKernel(benchmark::State& state) {
   }
   Contacts c(m);
   const ContactParams p = params();
+  // range(2) = 1: particles read from the packed copy (packed once, outside the timing; its
+  // cost per step is BM_PackParticles), 0: gathered from the arrays.
+  const bool use_packed = state.range(2) != 0;
+  std::vector<double, Aligned64<double>> packed(kPackedStride * c.p[0].size());
+  ParticleView particles = c.particles();
+  if (use_packed) {
+    pack_particles(particles, c.p[0].size(), packed.data());
+    particles.packed = packed.data();
+  }
   for (auto _ : state) {
-    contact_loop_simd(arch, c.particles(), c.pairs(), c.history(), c.results(), 0, m, 1.0, p, 1e-7);
+    contact_loop_simd(arch, particles, c.pairs(), c.history(), c.results(), 0, m, 1.0, p, 1e-7);
     benchmark::ClobberMemory();
   }
-  state.SetLabel(simd_name(arch));
+  state.SetLabel(std::string(simd_name(arch)) + (use_packed ? " packed" : " gathers"));
   state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
 }
 
@@ -116,12 +131,29 @@ void BM_SimdKernelThreads(benchmark::State& state) {
   state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// Packing N particles for the contact loop, once per step.
+void BM_PackParticles(benchmark::State& state) {
+  const auto m = static_cast<std::size_t>(state.range(0));
+  Contacts c((m + 1) / 2);
+  const std::size_t n = c.p[0].size();
+  std::vector<double, Aligned64<double>> packed(kPackedStride * n);
+  for (auto _ : state) {
+    pack_particles(c.particles(), n, packed.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["particles/s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 }  // namespace
 
+BENCHMARK(BM_PackParticles)->Arg(1728);
 BENCHMARK(BM_SimdKernelThreads)->Args({7000, 1})->Args({7000, 2})->UseRealTime();
 BENCHMARK(BM_ReferenceKernel)->Arg(7000);
 BENCHMARK(BM_SimdKernel)
-    ->Args({7000, static_cast<int>(SimdArch::Best)})
-    ->Args({7000, static_cast<int>(SimdArch::Avx2)})
-    ->Args({7000, static_cast<int>(SimdArch::Avx512)});
+    ->Args({7000, static_cast<int>(SimdArch::Best), 0})
+    ->Args({7000, static_cast<int>(SimdArch::Best), 1})
+    ->Args({7000, static_cast<int>(SimdArch::Avx2), 0})
+    ->Args({7000, static_cast<int>(SimdArch::Avx2), 1})
+    ->Args({7000, static_cast<int>(SimdArch::Avx512), 0})
+    ->Args({7000, static_cast<int>(SimdArch::Avx512), 1});
 BENCHMARK_MAIN();

@@ -2,6 +2,7 @@
 // valid file after a numerical failure.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -27,7 +28,9 @@ const std::vector<std::string> kTiny = {"system.n_per_side=3", "system.box_lengt
                                         "growth.target_volume_fraction=0.07", "output.interval=0.002"};
 
 std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("swell_test_" + name + ".h5")).string();
+  // The process id keeps parallel test runs (other build trees, other labels) apart.
+  return (std::filesystem::temp_directory_path() / ("swell_test_" + std::to_string(::getpid()) + "_" + name + ".h5"))
+      .string();
 }
 
 struct Recorded {

@@ -50,7 +50,7 @@ void PairList::build(const Particles& p, double box_length, double skin) {
                                                {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
                                                {1, 0, 1},  {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
             // Offsets are -1, 0, 1: wrap with a compare, not an integer division.
-            auto wrap_cell = [m](int c) { return c < 0 ? c + m : (c >= m ? c - m : c); };
+            auto wrap_cell = [m](int w) { return w < 0 ? w + m : (w >= m ? w - m : w); };
             const int d = wrap_cell(cx + offsets[s][0]) + m * (wrap_cell(cy + offsets[s][1]) + m * wrap_cell(cz + offsets[s][2]));
             for (std::int32_t u = start[static_cast<std::size_t>(c)]; u < start[static_cast<std::size_t>(c) + 1]; ++u) {
               const std::int32_t a = order[static_cast<std::size_t>(u)];

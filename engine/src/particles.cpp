@@ -38,4 +38,12 @@ void Particles::set_radius(std::size_t k, double r, double density) {
   inv_inertia[k] = 1.0 / (0.4 * mass[k] * r * r);
 }
 
+void Particles::resync_inverses() {
+  const std::size_t n = size();
+  for (std::size_t k = 0; k < n; ++k) {
+    inv_mass[k] = 1.0 / mass[k];
+    inv_inertia[k] = 1.0 / (0.4 * mass[k] * radius[k] * radius[k]);
+  }
+}
+
 }  // namespace swell

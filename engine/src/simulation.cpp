@@ -6,10 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "swell/engine/random.hpp"
 #include "swell/engine/stability.hpp"
 #include "swell/kernels/contact_loop.hpp"
+#include "swell/kernels/packed.hpp"
 #include "swell/kernels/reference.hpp"
 
 namespace swell {
@@ -183,15 +185,25 @@ inline void background_damping(const Kinematics& k, std::size_t i, double vx, do
   k.tz[i] = c * wz;
 }
 
-// I1 first half: half kick, drift, growth (G3, mass and inertia from the new radius as
-// Particles::set_radius computes them) and B1/B2 at the half-step velocity as the start of the
-// force sum. Returns the largest squared speed, for the pair-list test.
+// I1 first half: half kick, drift, growth (G3) and B1/B2 at the half-step velocity as the start
+// of the force sum. Mass from the new radius as Particles::set_radius computes it; the inverse
+// mass and inertia are scaled by the common factors factor^-3 and factor^-5 instead of divided
+// per particle (two divisions per particle were a fifth of a dilute step); Particles'
+// resync_inverses() recomputes them exactly every kResyncInterval steps (a fixed schedule, so
+// that re-ordering or an extra rebuild leaves the trajectory bitwise the same), so the scaled
+// values never drift from 1/m by more than the rounding of a few hundred products.
+struct FirstHalf {
+  double max_speed_sq = 0.0;  // for the pair-list test
+  double min_radius = 0.0;    // for the overlap check
+};
 template <bool Grow>
-double kick_drift_grow(Kinematics k, std::size_t n, double half, double dt, double factor, double density,
-                       double gamma_b, double gamma_br) {
+FirstHalf kick_drift_grow(Kinematics k, std::size_t n, double half, double dt, double factor, double density,
+                          double gamma_b, double gamma_br) {
   constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
-  double max_speed_sq = 0.0;
-#pragma omp simd reduction(max : max_speed_sq)
+  const double f2 = factor * factor;
+  const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
+  double max_speed_sq = 0.0, min_radius = std::numeric_limits<double>::infinity();
+#pragma omp simd reduction(max : max_speed_sq) reduction(min : min_radius)
   for (std::size_t i = 0; i < n; ++i) {
     const double vx = k.vx[i] + k.fx[i] * k.inv_mass[i] * half;
     const double vy = k.vy[i] + k.fy[i] * k.inv_mass[i] * half;
@@ -207,16 +219,16 @@ double kick_drift_grow(Kinematics k, std::size_t n, double half, double dt, doub
     double r = k.radius[i];
     if constexpr (Grow) {
       r = r * factor;
-      const double m = density * kSphere * r * r * r;
       k.radius[i] = r;
-      k.mass[i] = m;
-      k.inv_mass[i] = 1.0 / m;
-      k.inv_inertia[i] = 1.0 / (0.4 * m * r * r);
+      k.mass[i] = density * kSphere * r * r * r;
+      k.inv_mass[i] *= inv3;
+      k.inv_inertia[i] *= inv5;
     }
     background_damping(k, i, vx, vy, vz, wx, wy, wz, r, gamma_b, gamma_br);
     max_speed_sq = std::max(max_speed_sq, vx * vx + vy * vy + vz * vz);
+    min_radius = std::min(min_radius, r);
   }
-  return max_speed_sq;
+  return {max_speed_sq, min_radius};
 }
 
 // I1 second half kick. Returns a sum that is finite iff every velocity is.
@@ -240,6 +252,7 @@ void Simulation::compute_forces(double dt) {
   const double gb = damping_on() ? config_.damping.background : 0.0;
   const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
   const Kinematics k(particles_);
+  smallest_radius_ = particles_.size() ? *std::min_element(particles_.radius.begin(), particles_.radius.end()) : 0.0;
   for (std::size_t i = 0; i < particles_.size(); ++i)
     background_damping(k, i, k.vx[i], k.vy[i], k.vz[i], k.wx[i], k.wy[i], k.wz[i], k.radius[i], gb, gbr);
   add_contact_forces(dt);
@@ -249,7 +262,14 @@ void Simulation::add_contact_forces(double dt) {
   Particles& p = particles_;
   const std::size_t m = pairs_.size();
   if (m == 0) return;
-  const kernels::ParticleView particles = p.view();
+  kernels::ParticleView particles = p.view();
+  // The packed copy costs about as much per particle as it saves per pair (bench_kernels
+  // BM_PackParticles, bench_step): it pays once there are more candidate pairs than particles.
+  if (kernel_ != KernelKind::Reference && m > p.size()) {
+    packed_.resize(kernels::kPackedStride * p.size());
+    kernels::pack_particles(particles, p.size(), packed_.data());
+    particles.packed = packed_.data();
+  }
   const kernels::PairView pairs = pairs_.view();
   const kernels::HistoryView history = history_.view();
   const kernels::PairResultView results = results_.view();
@@ -282,12 +302,13 @@ void Simulation::add_contact_forces(double dt) {
   } else {
     contacts(0, m);
   }
+  check_overlaps();
   // Add the per-pair results in pair order: the sum does not depend on how pairs were computed.
-  const auto& pi = pairs_.first();
-  const auto& pj = pairs_.second();
-  const double limit = config_.safety.max_overlap;
   // Pairs are sorted by (id_i, id_j): a run of pairs shares its first particle, whose sums are
-  // kept in registers for the run (a fixed order, as the per-pair results are).
+  // kept in registers for the run (a fixed order, as the per-pair results are). Pairs apart have
+  // zero results (the kernels write +0.0), so every pair is added without a branch.
+  const auto* __restrict pi = pairs_.first().data();
+  const auto* __restrict pj = pairs_.second().data();
   const kernels::PairResultView r = results;
   Kinematics k(p);
   std::size_t q = 0;
@@ -295,13 +316,7 @@ void Simulation::add_contact_forces(double dt) {
     const auto i = static_cast<std::size_t>(pi[q]);
     double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
     for (; q < m && static_cast<std::size_t>(pi[q]) == i; ++q) {
-      if (!(r.flags[q] & kernels::kTouching)) continue;
       const auto j = static_cast<std::size_t>(pj[q]);
-      if (!(r.overlap[q] <= limit * std::min(k.radius[i], k.radius[j])))
-        throw NumericalError(fmt::format(
-            "step {}: overlap {:.6g} between particles {} and {} (radii {:.6g}, {:.6g}) exceeds safety.max_overlap = {:g} "
-            "of the smaller radius; the time step may be too large or the particles too fast",
-            steps_, r.overlap[q], p.id[i], p.id[j], k.radius[i], k.radius[j], limit));
       fx += r.fx[q], fy += r.fy[q], fz += r.fz[q];
       tx += r.tix[q], ty += r.tiy[q], tz += r.tiz[q];
       k.fx[j] -= r.fx[q], k.fy[j] -= r.fy[q], k.fz[j] -= r.fz[q];
@@ -309,6 +324,28 @@ void Simulation::add_contact_forces(double dt) {
     }
     k.fx[i] += fx, k.fy[i] += fy, k.fz[i] += fz;
     k.tx[i] += tx, k.ty[i] += ty, k.tz[i] += tz;
+  }
+}
+
+void Simulation::check_overlaps() const {
+  // A pair breaks the limit only if its overlap exceeds limit * (smallest radius): one
+  // reduction over the contiguous overlaps decides whether the per-pair test is needed.
+  const std::size_t m = pairs_.size();
+  const double limit = config_.safety.max_overlap;
+  const double* __restrict overlap = results_.overlap.data();
+  double largest = 0.0;
+#pragma omp simd reduction(max : largest)
+  for (std::size_t q = 0; q < m; ++q) largest = std::max(largest, overlap[q]);
+  if (largest <= limit * smallest_radius_) return;
+  const Particles& p = particles_;
+  for (std::size_t q = 0; q < m; ++q) {
+    if (!(results_.flags[q] & kernels::kTouching)) continue;
+    const auto i = static_cast<std::size_t>(pairs_.first()[q]), j = static_cast<std::size_t>(pairs_.second()[q]);
+    if (!(overlap[q] <= limit * std::min(p.radius[i], p.radius[j])))
+      throw NumericalError(fmt::format(
+          "step {}: overlap {:.6g} between particles {} and {} (radii {:.6g}, {:.6g}) exceeds safety.max_overlap = {:g} "
+          "of the smaller radius; the time step may be too large or the particles too fast",
+          steps_, overlap[q], p.id[i], p.id[j], p.radius[i], p.radius[j], limit));
   }
 }
 
@@ -353,19 +390,21 @@ void Simulation::step() {
   const double gb = damping_on() ? config_.damping.background : 0.0;
   const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
   double factor = 1.0;
-  double max_speed_sq;
+  FirstHalf first;
   if (phase_ == Phase::Growth) {
     // G3: a <- a exp(g_r dt). The last factor is taken from the actual radii, not the tracked
     // nu, so that the final radii give nu_max to round-off rather than to the accumulated error.
     const double nu_max = config_.growth.target_volume_fraction;
     factor = last ? std::cbrt(nu_max / actual_volume_fraction()) : std::exp(config_.growth.rate * dt);
-    max_speed_sq = kick_drift_grow<true>(Kinematics(p), n, half, dt, factor, config_.system.density, gb, gbr);
+    first = kick_drift_grow<true>(Kinematics(p), n, half, dt, factor, config_.system.density, gb, gbr);
     min_radius_ *= factor;
     volume_fraction_ = last ? nu_max : volume_fraction_ * factor * factor * factor;
   } else {
-    max_speed_sq = kick_drift_grow<false>(Kinematics(p), n, half, dt, 1.0, config_.system.density, gb, gbr);
+    first = kick_drift_grow<false>(Kinematics(p), n, half, dt, 1.0, config_.system.density, gb, gbr);
   }
-  pairs_.note_step(std::sqrt(max_speed_sq) * dt, factor);
+  if (phase_ == Phase::Growth && steps_ % kResyncInterval == 0) p.resync_inverses();
+  smallest_radius_ = first.min_radius;
+  pairs_.note_step(std::sqrt(first.max_speed_sq) * dt, factor);
   if (pairs_.stale()) rebuild_pairs();
   add_contact_forces(dt);
   const double check = second_kick(Kinematics(p), n, half);

@@ -2,8 +2,12 @@
 
 #include <xsimd/xsimd.hpp>
 
+#include <cstdint>
+#include <cstring>
+
 #include "swell/kernels/contact_law.hpp"
 #include "swell/kernels/contact_loop.hpp"
+#include "swell/kernels/packed.hpp"
 
 namespace swell::kernels {
 namespace {
@@ -11,12 +15,25 @@ namespace {
 template <class T>
 struct Traits;
 
+template <class T>
+struct Positions {
+  T x, y, z, radius;
+};
+
 template <>
 struct Traits<double> {
   static constexpr std::size_t width = 1;
   static double load(const double* p) { return *p; }
   static double gather(const double* base, const std::int32_t* index) { return base[*index]; }
   static void store(double* p, double v) { *p = v; }
+  static Positions<double> positions(const ParticleView& p, const std::int32_t* index) {
+    const auto k = static_cast<std::size_t>(*index);
+    return {p.x[k], p.y[k], p.z[k], p.radius[k]};
+  }
+  static BodyLanes<double> body(const ParticleView& p, const std::int32_t* index, double radius) {
+    const auto k = static_cast<std::size_t>(*index);
+    return {{p.vx[k], p.vy[k], p.vz[k]}, {p.wx[k], p.wy[k], p.wz[k]}, radius};
+  }
 };
 
 template <class A>
@@ -39,7 +56,95 @@ struct Traits<xsimd::batch<double, A>> {
     for (std::size_t l = 0; l < width; ++l) lanes[l] = base[index[l]];
     return B::load_aligned(lanes);
   }
+  // Group g (four doubles) of the packed particles index[0..width), transposed into four
+  // batches: one 256-bit load per particle and a few shuffles, where the hardware supports it.
+  static void packed_group(const double* packed, const std::int32_t* index, std::size_t g, B out[4]) {
+    const double* row[width];
+    for (std::size_t l = 0; l < width; ++l) row[l] = packed + kPackedStride * static_cast<std::size_t>(index[l]) + 4 * g;
+#if defined(__AVX512F__)
+    if constexpr (width == 8) {
+      __m512d a[4];
+      for (int m = 0; m < 4; ++m)
+        a[m] = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(row[m])), _mm256_load_pd(row[m + 4]), 1);
+      // unpacks pair the rows' fields in 128-bit lanes; two-source permutes gather the lanes
+      const __m512d b0 = _mm512_unpacklo_pd(a[0], a[1]), b1 = _mm512_unpackhi_pd(a[0], a[1]);
+      const __m512d b2 = _mm512_unpacklo_pd(a[2], a[3]), b3 = _mm512_unpackhi_pd(a[2], a[3]);
+      const __m512i even = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
+      const __m512i odd = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+      out[0] = B(_mm512_permutex2var_pd(b0, even, b2));
+      out[1] = B(_mm512_permutex2var_pd(b1, even, b3));
+      out[2] = B(_mm512_permutex2var_pd(b0, odd, b2));
+      out[3] = B(_mm512_permutex2var_pd(b1, odd, b3));
+      return;
+    }
+#endif
+#if defined(__AVX2__)
+    if constexpr (width == 4) {
+      const __m256d r0 = _mm256_load_pd(row[0]), r1 = _mm256_load_pd(row[1]);
+      const __m256d r2 = _mm256_load_pd(row[2]), r3 = _mm256_load_pd(row[3]);
+      const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+      const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+      out[0] = B(_mm256_permute2f128_pd(t0, t2, 0x20));
+      out[1] = B(_mm256_permute2f128_pd(t1, t3, 0x20));
+      out[2] = B(_mm256_permute2f128_pd(t0, t2, 0x31));
+      out[3] = B(_mm256_permute2f128_pd(t1, t3, 0x31));
+      return;
+    }
+#endif
+    for (std::size_t f = 0; f < 4; ++f) {
+      alignas(64) double lanes[width];
+      for (std::size_t l = 0; l < width; ++l) lanes[l] = row[l][f];
+      out[f] = B::load_aligned(lanes);
+    }
+  }
+  static Positions<B> positions(const ParticleView& p, const std::int32_t* index) {
+    if (p.packed) {
+      B g[4];
+      packed_group(p.packed, index, 0, g);
+      return {g[0], g[1], g[2], g[3]};
+    }
+    return {gather(p.x, index), gather(p.y, index), gather(p.z, index), gather(p.radius, index)};
+  }
+  static BodyLanes<B> body(const ParticleView& p, const std::int32_t* index, const B& radius) {
+    if (p.packed) {
+      B g1[4], g2[4];
+      packed_group(p.packed, index, 1, g1);
+      packed_group(p.packed, index, 2, g2);
+      return {{g1[0], g1[1], g1[2]}, {g1[3], g2[0], g2[1]}, radius};
+    }
+    return {{gather(p.vx, index), gather(p.vy, index), gather(p.vz, index)},
+            {gather(p.wx, index), gather(p.wy, index), gather(p.wz, index)},
+            radius};
+  }
 };
+
+// Lane l's truth as bit l.
+template <class A>
+std::uint64_t lane_bits(const xsimd::batch_bool<double, A>& m) {
+  constexpr std::size_t W = xsimd::batch_bool<double, A>::size;
+#if defined(__AVX512F__)
+  if constexpr (W == 8) return static_cast<__mmask8>(m);
+#endif
+#if defined(__AVX__)
+  if constexpr (W == 4) return static_cast<std::uint64_t>(_mm256_movemask_pd(m));
+#endif
+  bool lanes[W];
+  m.store_unaligned(lanes);
+  std::uint64_t bits = 0;
+  for (std::size_t l = 0; l < W; ++l) bits |= static_cast<std::uint64_t>(lanes[l]) << l;
+  return bits;
+}
+
+// Bit l of `bits` to bit 0 of byte l (little endian: byte l is lane l's flags).
+inline std::uint64_t spread_to_bytes(std::uint64_t bits) {
+#if defined(__BMI2__)
+  return _pdep_u64(bits, 0x0101010101010101ULL);
+#else
+  std::uint64_t bytes = 0;
+  for (unsigned l = 0; l < 8; ++l) bytes |= ((bits >> l) & 1ULL) << (8 * l);
+  return bytes;
+#endif
+}
 
 // One block of width(T) pairs starting at k.
 template <class T>
@@ -49,14 +154,13 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
   constexpr std::size_t W = Tr::width;
   const std::int32_t* ii = pairs.i + k;
   const std::int32_t* jj = pairs.j + k;
-  auto gi = [&](const double* a) { return Tr::gather(a, ii); };
-  auto gj = [&](const double* a) { return Tr::gather(a, jj); };
+  const Positions<T> pi = Tr::positions(p, ii), pj = Tr::positions(p, jj);
   const T L(box_length), inverse_L(1.0 / box_length);
-  lanes::Vec3<T> branch{gi(p.x) - gj(p.x), gi(p.y) - gj(p.y), gi(p.z) - gj(p.z)};
+  lanes::Vec3<T> branch{pi.x - pj.x, pi.y - pj.y, pi.z - pj.z};
   branch.x = branch.x - L * lanes::round(branch.x * inverse_L);  // minimum image
   branch.y = branch.y - L * lanes::round(branch.y * inverse_L);
   branch.z = branch.z - L * lanes::round(branch.z * inverse_L);
-  const T radius_i = gi(p.radius), radius_j = gj(p.radius);
+  const T radius_i = pi.radius, radius_j = pj.radius;
   if constexpr (W > 1) {
     // A batch of pairs that are all apart (the common case among the candidates of the dilute
     // phase) needs only its overlap and the N8 reset, not the law.
@@ -71,8 +175,7 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
       return;
     }
   }
-  const BodyLanes<T> bi{{gi(p.vx), gi(p.vy), gi(p.vz)}, {gi(p.wx), gi(p.wy), gi(p.wz)}, radius_i};
-  const BodyLanes<T> bj{{gj(p.vx), gj(p.vy), gj(p.vz)}, {gj(p.wx), gj(p.wy), gj(p.wz)}, radius_j};
+  const BodyLanes<T> bi = Tr::body(p, ii, radius_i), bj = Tr::body(p, jj, radius_j);
   HistoryLanes<T> hist{Tr::load(h.max_overlap + k),
                        {Tr::load(h.slide_x + k), Tr::load(h.slide_y + k), Tr::load(h.slide_z + k)},
                        {Tr::load(h.roll_x + k), Tr::load(h.roll_y + k), Tr::load(h.roll_z + k)},
@@ -92,16 +195,12 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
                                              (r.rolling_limit ? kRollingLimit : 0) |
                                              (r.torsion_limit ? kTorsionLimit : 0) | (r.adhesive ? kAdhesive : 0));
   } else {
-    bool m[5][W];
-    r.touching.store_unaligned(m[0]);
-    r.sliding.store_unaligned(m[1]);
-    r.rolling_limit.store_unaligned(m[2]);
-    r.torsion_limit.store_unaligned(m[3]);
-    r.adhesive.store_unaligned(m[4]);
-    for (std::size_t l = 0; l < W; ++l)
-      out.flags[k + l] = static_cast<std::uint8_t>((m[0][l] ? kTouching : 0) | (m[1][l] ? kSliding : 0) |
-                                                   (m[2][l] ? kRollingLimit : 0) | (m[3][l] ? kTorsionLimit : 0) |
-                                                   (m[4][l] ? kAdhesive : 0));
+    // One bit per lane for each flag, spread into the lanes' bytes.
+    const std::uint64_t bits[5] = {lane_bits(r.touching), lane_bits(r.sliding), lane_bits(r.rolling_limit),
+                                   lane_bits(r.torsion_limit), lane_bits(r.adhesive)};
+    std::uint64_t bytes = 0;
+    for (unsigned f = 0; f < 5; ++f) bytes |= spread_to_bytes(bits[f]) << f;
+    std::memcpy(out.flags + k, &bytes, W);
   }
 }
 

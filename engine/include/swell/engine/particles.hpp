@@ -27,6 +27,9 @@ struct Particles {
   void permute(const std::vector<std::int32_t>& order);
   // Sets radius, mass and inverse inertia of particle k from its radius (model.md section 0).
   void set_radius(std::size_t k, double r, double density);
+  // inv_mass = 1 / mass and inv_inertia from mass and radius, for every particle (the time step
+  // scales them by the growth factor instead).
+  void resync_inverses();
 };
 
 }  // namespace swell

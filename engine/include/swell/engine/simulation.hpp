@@ -66,6 +66,8 @@ class Simulation {
   // Particles are re-ordered by cell at a pair-list rebuild when at least this many steps
   // passed since the last re-ordering (rebuilds come every ~100 steps early in a run).
   static constexpr std::int64_t kReorderInterval = 1000;
+  // Steps between exact recomputations of the inverse masses, which growth steps scale.
+  static constexpr std::int64_t kResyncInterval = 256;
 
   // For tests and embedding: replace the state and recompute forces (velocities are half-step
   // consistent only after the next step).
@@ -89,6 +91,7 @@ class Simulation {
   void rebuild_pairs();
   void compute_forces(double dt);      // B1/B2 from the current velocities, then contacts
   void add_contact_forces(double dt);  // the contact kernel and the ordered sum into F, q
+  void check_overlaps() const;         // safety.max_overlap; throws NumericalError
   bool damping_on() const;
   void advance_phase();
 
@@ -100,12 +103,14 @@ class Simulation {
   PairList pairs_;
   ContactTable history_;
   PairResults results_;
+  aligned_vector<double> packed_;  // the kernel's packed copy of the particles, refilled every step
   std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
   bool history_keyed_apart_ = false;
   std::int64_t next_reorder_step_ = 0, reorders_ = 0;
   Phase phase_ = Phase::Growth;
   double time_ = 0.0, phase_start_ = 0.0, dt_ = 0.0;
   double volume_fraction_ = 0.0, min_radius_ = 0.0;
+  double smallest_radius_ = 0.0;  // of the current radii, for the overlap check
   std::int64_t steps_ = 0;
 };
 

@@ -11,6 +11,9 @@ struct ParticleView {
   const double *vx, *vy, *vz;
   const double *wx, *wy, *wz;
   const double *radius;
+  // Optional: the same values packed per particle (packed.hpp). The SIMD loop loads from it
+  // when given and gathers from the arrays above otherwise; the results are the same.
+  const double *packed = nullptr;
 };
 
 struct PairView {

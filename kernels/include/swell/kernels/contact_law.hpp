@@ -36,21 +36,27 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
   r.touching = g.overlap > T(0.0);
 
   T max_overlap = h.max_overlap;
-  const T f_n = normal_force(g.overlap, g.d_ij, v.normal, max_overlap, params.normal);
+  const T f_n = normal_force(g.overlap, g.d_ij, g.inverse_d_ij, v.normal, max_overlap, params.normal);
   const T coulomb = params.coulomb == CoulombNormalForce::AdhesionCorrected
                         ? lanes::max(T(0.0), f_n + T(params.normal.kc) * g.overlap)
                         : lanes::abs(f_n);  // S3
 
-  V sliding = rotate_tangential(h.sliding, n) + v.sliding * dt;
+  V sliding = h.sliding, rolling = h.rolling;
+  rotate_tangential(sliding, rolling, n);
+  sliding = sliding + v.sliding * dt;
   const ModeLanes<T> slide = spring_dashpot_coulomb(sliding, v.sliding, params.sliding, coulomb);
-  V rolling = rotate_tangential(h.rolling, n) + v.rolling * dt;
+  rolling = rolling + v.rolling * dt;
   const ModeLanes<T> roll = spring_dashpot_coulomb(rolling, v.rolling, params.rolling, coulomb);
-  V torsion = integrate_torsion(h.torsion, n, v.torsion, dt);
-  const ModeLanes<T> twist = spring_dashpot_coulomb(torsion, v.torsion, params.torsion, coulomb);
+  T twist_length = integrate_torsion(h.torsion, n, v.spin, dt);
+  const AxialLanes<T> twist = axial_spring_dashpot_coulomb(twist_length, v.spin, params.torsion, coulomb);
+  const V torsion = n * twist_length;
 
-  const V force = f_n * n + slide.force;                                                        // N7, Q1
-  const V torque_i = -g.lever_i * cross(n, slide.force) + g.lever * cross(n, roll.force) + g.lever * twist.force;
-  const V torque_j = -g.lever_j * cross(n, slide.force) - g.lever * cross(n, roll.force) - g.lever * twist.force;
+  const V force = f_n * n + slide.force;  // N7, Q1
+  // Q2-Q4: the rolling and torsion torques are common to both bodies with opposite signs.
+  const V slide_arm = cross(n, slide.force);
+  const V common = g.lever * (cross(n, roll.force) + n * twist.force);
+  const V torque_i = common - g.lever_i * slide_arm;
+  const V torque_j = -(common + g.lever_j * slide_arm);
 
   const T zero(0.0);
   const V zero3{zero, zero, zero};

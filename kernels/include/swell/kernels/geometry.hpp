@@ -13,19 +13,23 @@ struct BodyLanes {
 
 template <class T>
 struct Geometry {
-  T distance, overlap, d_ij, lever_i, lever_j, lever;  // lever = L
+  T distance, overlap, d_ij, inverse_d_ij, lever_i, lever_j, lever;  // lever = L
   lanes::Vec3<T> normal;
 };
 
 template <class T>
 SWELL_INLINE Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T& radius_i, const T& radius_j, Lever lever) {
   Geometry<T> g;
-  // Divisions cost as much as ten multiplications: one reciprocal for the normal (1 ulp from
-  // branch / distance), and halving by multiplication (exact).
+  // A division costs as much as ten multiplications: one reciprocal of d (a_i + a_j) a_i a_j
+  // gives 1/d for the normal, d_ij = 2 a_i a_j / (a_i + a_j) and its inverse, each within a few
+  // ulp of its own division. Halving is by multiplication (exact).
+  const T sum = radius_i + radius_j, product = radius_i * radius_j;
   g.distance = lanes::norm(branch);
-  g.overlap = radius_i + radius_j - g.distance;
-  g.normal = branch * (T(1.0) / g.distance);
-  g.d_ij = T(2.0) * radius_i * radius_j / (radius_i + radius_j);
+  g.overlap = sum - g.distance;
+  const T reciprocal = T(1.0) / (g.distance * sum * product);
+  g.normal = branch * (sum * product * reciprocal);
+  g.d_ij = T(2.0) * product * (g.distance * product * reciprocal);
+  g.inverse_d_ij = T(0.5) * sum * (g.distance * sum * reciprocal);
   g.lever_i = radius_i - g.overlap * T(0.5);
   g.lever_j = radius_j - g.overlap * T(0.5);
   g.lever = lever == Lever::EffectiveDiameter ? g.d_ij : g.d_ij * T(0.5);
@@ -36,9 +40,15 @@ template <class T>
 struct RelativeVelocities {
   lanes::Vec3<T> relative;  // v_i - v_j
   T normal;                 // v_n of N7
-  lanes::Vec3<T> sliding, rolling, torsion;  // K2, K3, K4
+  lanes::Vec3<T> sliding, rolling;  // K2, K3
+  T spin;                   // K4 as a scalar: v_o = spin n
 };
 
+// K1-K4, arranged for fewer multiplications than the literal formulas (the reference keeps
+// those); each rearrangement is exact in real arithmetic and differs by round-off only:
+//  - a_i' (n x w_i) + a_j' (n x w_j) = n x (a_i' w_i + a_j' w_j);
+//  - n . v_c = n . v_ij, as the rotational part of v_c is normal to n, so v_t = v_c - v_n n;
+//  - v_o = L (n . (w_i - w_j)) n is carried as its length along n.
 template <class T>
 SWELL_INLINE RelativeVelocities<T> relative_velocities(const Geometry<T>& g, const BodyLanes<T>& i, const BodyLanes<T>& j) {
   using lanes::cross;
@@ -48,11 +58,11 @@ SWELL_INLINE RelativeVelocities<T> relative_velocities(const Geometry<T>& g, con
   v.relative = i.velocity - j.velocity;
   v.normal = dot(v.relative, n);
   const lanes::Vec3<T> contact =
-      v.relative + g.lever_i * cross(n, i.angular_velocity) + g.lever_j * cross(n, j.angular_velocity);  // K1
-  v.sliding = contact - n * dot(n, contact);                                                           // K2
+      v.relative + cross(n, g.lever_i * i.angular_velocity + g.lever_j * j.angular_velocity);  // K1
+  v.sliding = contact - n * v.normal;                                                        // K2
   const lanes::Vec3<T> dw = i.angular_velocity - j.angular_velocity;
-  v.rolling = -g.lever * cross(n, dw);       // K3
-  v.torsion = g.lever * dot(n, dw) * n;      // K4
+  v.rolling = -g.lever * cross(n, dw);  // K3
+  v.spin = g.lever * dot(n, dw);        // K4
   return v;
 }
 

@@ -5,23 +5,36 @@
 
 namespace swell::kernels {
 
-// S1 for sliding and rolling: into the tangent plane, previous length kept.
+// S1 for the sliding and the rolling spring together: each into the tangent plane, its
+// previous length kept. The two length ratios share one division (1/(p_s p_r) times p_r, p_s),
+// unless the product of the squared projections could underflow.
 template <class T>
-SWELL_INLINE lanes::Vec3<T> rotate_tangential(const lanes::Vec3<T>& spring, const lanes::Vec3<T>& n) {
-  // One square root of the length ratio instead of two lengths.
-  const T length_sq = lanes::dot(spring, spring);
-  const lanes::Vec3<T> projected = spring - n * lanes::dot(n, spring);
-  const T projected_sq = lanes::dot(projected, projected);
-  const auto keep = lanes::both(length_sq != T(0.0), projected_sq != T(0.0));
-  const T scale = lanes::select(keep, lanes::sqrt(length_sq / lanes::select(keep, projected_sq, T(1.0))), T(0.0));
-  return projected * scale;
+SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const lanes::Vec3<T>& n) {
+  const T length_a = lanes::dot(a, a), length_b = lanes::dot(b, b);
+  const lanes::Vec3<T> pa = a - n * lanes::dot(n, a), pb = b - n * lanes::dot(n, b);
+  const T proj_a = lanes::dot(pa, pa), proj_b = lanes::dot(pb, pb);
+  const auto keep_a = lanes::both(length_a != T(0.0), proj_a != T(0.0));
+  const auto keep_b = lanes::both(length_b != T(0.0), proj_b != T(0.0));
+  const T qa = lanes::select(keep_a, proj_a, T(1.0)), qb = lanes::select(keep_b, proj_b, T(1.0));
+  const T product = qa * qb;
+  T ratio_a, ratio_b;
+  if (lanes::none(product < T(1e-280))) {
+    const T reciprocal = T(1.0) / product;
+    ratio_a = length_a * (qb * reciprocal);
+    ratio_b = length_b * (qa * reciprocal);
+  } else {
+    ratio_a = length_a / qa;
+    ratio_b = length_b / qb;
+  }
+  a = pa * lanes::select(keep_a, lanes::sqrt(ratio_a), T(0.0));
+  b = pb * lanes::select(keep_b, lanes::sqrt(ratio_b), T(0.0));
 }
 
-// S1 + S2 for torsion: along n, integrated, projected onto n again.
+// S1 + S2 for torsion, with the spring carried as its length along n (the spring is n times
+// this): the projection of the stored spring onto the new n, plus the spin times dt.
 template <class T>
-SWELL_INLINE lanes::Vec3<T> integrate_torsion(const lanes::Vec3<T>& spring, const lanes::Vec3<T>& n,
-                                 const lanes::Vec3<T>& velocity, const T& dt) {
-  return n * lanes::dot(n, n * lanes::dot(n, spring) + velocity * dt);
+SWELL_INLINE T integrate_torsion(const lanes::Vec3<T>& spring, const lanes::Vec3<T>& n, const T& spin, const T& dt) {
+  return lanes::dot(n, spring) + spin * dt;
 }
 
 template <class T>
@@ -48,6 +61,30 @@ SWELL_INLINE ModeLanes<T> spring_dashpot_coulomb(lanes::Vec3<T>& spring, const l
   r.force = lanes::select(stick, trial, dynamic);
   const lanes::Vec3<T> cut = (dynamic + T(p.gamma) * velocity) * T(-1.0 / p.k);
   spring = lanes::select(stick, spring, cut);
+  return r;
+}
+
+// S4-S6 for torsion, on the spring's length along n (the force is n times the result).
+template <class T>
+struct AxialLanes {
+  T force;
+  decltype(T() < T()) at_limit;
+};
+
+template <class T>
+SWELL_INLINE AxialLanes<T> axial_spring_dashpot_coulomb(T& spring, const T& spin, const TangentialParams& p,
+                                                        const T& coulomb_normal_force) {
+  const T trial = T(-p.k) * spring - T(p.gamma) * spin;  // S4
+  const T static_limit = T(p.mu_static) * coulomb_normal_force;
+  const auto stick = trial * trial <= static_limit * static_limit;  // S5
+  AxialLanes<T> r;
+  r.force = trial;
+  r.at_limit = !stick;
+  if (lanes::none(r.at_limit)) return r;
+  const T limit = T(p.mu_dynamic) * coulomb_normal_force;  // S6: the sign of the trial force
+  const T dynamic = lanes::select(trial < T(0.0), -limit, limit);
+  r.force = lanes::select(stick, trial, dynamic);
+  spring = lanes::select(stick, spring, (dynamic + T(p.gamma) * spin) * T(-1.0 / p.k));
   return r;
 }
 

@@ -9,6 +9,8 @@ add_library(swell_engine
   src/run_output.cpp
   src/runner.cpp
   src/simulation.cpp
+  src/simulation_state.cpp
+  src/checkpoint.cpp
   src/state_file.cpp
   src/stability.cpp
 )

@@ -1,4 +1,4 @@
-add_executable(swell swell/main.cpp swell/run_command.cpp swell/info_command.cpp swell/sweep_command.cpp)
+add_executable(swell swell/main.cpp swell/run_command.cpp swell/resume_command.cpp swell/session.cpp swell/info_command.cpp swell/sweep_command.cpp)
 target_link_libraries(swell PRIVATE swell::engine CLI11::CLI11 OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus swell_warnings)
 install(TARGETS swell RUNTIME DESTINATION bin)
 

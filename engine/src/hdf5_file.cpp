@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <mutex>
 
 namespace swell::h5 {
@@ -82,6 +83,18 @@ Handle open_file(const std::string& path) {
   silence_errors();
   if (H5Fis_hdf5(path.c_str()) <= 0) throw Hdf5Error(fmt::format("'{}' is not a readable HDF5 file", path));
   return Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, fmt::format("open file '{}'", path));
+}
+Handle open_file_rw(const std::string& path) {
+  silence_errors();
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw Hdf5Error(fmt::format("'{}' is not a readable HDF5 file", path));
+  return Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose, fmt::format("open file '{}' for writing", path));
+}
+Handle create_checksummed_file(const std::string& path) {
+  silence_errors();
+  Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "create file access properties");
+  check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_V18, H5F_LIBVER_V18), "set file format");
+  return Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), H5Fclose,
+                fmt::format("create file '{}'", path));
 }
 Handle create_group(hid_t parent, const std::string& name) {
   return Handle(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
@@ -189,6 +202,31 @@ void write_dataset(hid_t parent, const std::string& name, const std::vector<std:
                    std::size_t cols) {
   write_dataset_raw(parent, name, H5T_NATIVE_INT64, data, rows, cols);
 }
+namespace {
+template <class T>
+void write_checksummed_raw(hid_t parent, const std::string& name, hid_t type, const std::vector<T>& data) {
+  hsize_t dims[1] = {data.size()};
+  Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose, "create dataspace for " + name);
+  Handle props(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "create properties for " + name);
+  if (!data.empty()) {  // an empty dataset cannot be chunked; it has no bytes to check either
+    // One chunk per dataset up to 2^22 values (32 MiB), so that a chunk stays below HDF5's limit.
+    hsize_t chunk[1] = {std::min<hsize_t>(data.size(), hsize_t{1} << 22)};
+    check_status(H5Pset_chunk(props.get(), 1, chunk), "chunk " + name);
+    check_status(H5Pset_fletcher32(props.get()), "checksum " + name);
+  }
+  Handle set(H5Dcreate2(parent, name.c_str(), type, space.get(), H5P_DEFAULT, props.get(), H5P_DEFAULT), H5Dclose,
+             "create dataset " + name);
+  if (!data.empty())
+    check_status(H5Dwrite(set.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "write " + name);
+}
+}  // namespace
+
+void write_checksummed(hid_t parent, const std::string& name, const std::vector<double>& data) {
+  write_checksummed_raw(parent, name, H5T_NATIVE_DOUBLE, data);
+}
+void write_checksummed(hid_t parent, const std::string& name, const std::vector<std::int64_t>& data) {
+  write_checksummed_raw(parent, name, H5T_NATIVE_INT64, data);
+}
 std::vector<double> read_dataset_double(hid_t parent, const std::string& name) {
   return read_dataset_raw<double>(parent, name, H5T_NATIVE_DOUBLE);
 }
@@ -216,6 +254,28 @@ Series::Series(hid_t parent, const std::string& name, bool integer, bool matrix3
   dataset_ = Handle(H5Dcreate2(parent, name.c_str(), integer_ ? H5T_STD_I64LE : H5T_IEEE_F64LE, space.get(),
                                H5P_DEFAULT, props.get(), H5P_DEFAULT),
                     H5Dclose, "create dataset " + name);
+}
+
+Series Series::open(hid_t parent, const std::string& name) {
+  Series s;
+  s.dataset_ = Handle(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose, "open series " + name);
+  Handle type(H5Dget_type(s.dataset_.get()), H5Tclose, "type of series " + name);
+  s.integer_ = H5Tget_class(type.get()) == H5T_INTEGER;
+  Handle space(H5Dget_space(s.dataset_.get()), H5Sclose, "get dataspace of " + name);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank != 1 && rank != 3) throw Hdf5Error("HDF5: series " + name + " has rank " + std::to_string(rank));
+  s.matrix_ = rank == 3;
+  hsize_t dims[3] = {0, 0, 0};
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  s.rows_ = dims[0];
+  return s;
+}
+
+void Series::truncate(hsize_t rows) {
+  if (rows > rows_) throw Hdf5Error("HDF5: cannot truncate a series to more rows than it has");
+  hsize_t dims[3] = {rows, 3, 3};
+  check_status(H5Dset_extent(dataset_.get(), dims), "truncate series");
+  rows_ = rows;
 }
 
 void Series::append(const double* values) {

@@ -80,6 +80,34 @@ void PairList::build(const Particles& p, double box_length, double skin) {
   ++builds_;
 }
 
+PairList::State PairList::export_state() const {
+  State s;
+  s.first.assign(i_.begin(), i_.end());
+  s.second.assign(j_.begin(), j_.end());
+  s.keys = key_;
+  s.x0.assign(x0_.begin(), x0_.end());
+  s.y0.assign(y0_.begin(), y0_.end());
+  s.z0.assign(z0_.begin(), z0_.end());
+  s.r0.assign(r0_.begin(), r0_.end());
+  s.skin = skin_, s.travel = travel_, s.growth = growth_, s.r_max0 = r_max0_;
+  s.builds = builds_;
+  return s;
+}
+
+void PairList::import_state(const State& s, double box_length) {
+  i_.assign(s.first.begin(), s.first.end());
+  j_.assign(s.second.begin(), s.second.end());
+  key_ = s.keys;
+  x0_.assign(s.x0.begin(), s.x0.end());
+  y0_.assign(s.y0.begin(), s.y0.end());
+  z0_.assign(s.z0.begin(), s.z0.end());
+  r0_.assign(s.r0.begin(), s.r0.end());
+  skin_ = s.skin, travel_ = s.travel, growth_ = s.growth, r_max0_ = s.r_max0;
+  builds_ = s.builds;
+  // The cells of the last build, as build() made them (same positions, same edge).
+  cells_.build(x0_.data(), y0_.data(), z0_.data(), x0_.size(), box_length, 2.0 * r_max0_ + skin_);
+}
+
 bool PairList::needs_rebuild(const Particles& p) const {
   if (x0_.size() != p.size()) return true;
   double max_disp_sq = 0.0, max_growth = 0.0;

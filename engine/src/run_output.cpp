@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ctime>
 #include <functional>
+#include <random>
 
 #include "swell/engine/simulation.hpp"
 
@@ -78,6 +79,14 @@ void write_with_unit(hid_t group, const char* name, const V& data, std::size_t r
   h5::write_attribute(set.get(), "unit", std::string(unit));
 }
 
+// 128 random bits from the system's entropy source, as hex.
+std::string new_run_id() {
+  std::random_device device;
+  std::string id;
+  for (int k = 0; k < 4; ++k) id += fmt::format("{:08x}", device());
+  return id;
+}
+
 std::string now_utc() {
   std::time_t t = std::time(nullptr);
   char buf[32];
@@ -117,6 +126,12 @@ RunOutput::RunOutput(const std::string& path, const Config& config, const RunMet
   h5::write_attribute(f, "kernel", meta.kernel);
   h5::write_attribute(f, "threads", static_cast<std::int64_t>(meta.threads));
   h5::write_attribute(f, "units", std::string("time 1 us, length 10 mm, mass 1 mg"));
+  run_id_ = new_run_id();
+  h5::write_attribute(f, "run_id", run_id_);
+  if (!meta.resumed_from.empty()) {
+    h5::write_attribute(f, "resumed_from", meta.resumed_from);
+    h5::write_attribute(f, "first_sample", meta.first_sample);
+  }
 
   h5::Handle params = h5::create_group(f, "parameters");
   std::string section;
@@ -148,7 +163,32 @@ RunOutput::RunOutput(const std::string& path, const Config& config, const RunMet
   H5Fflush(f, H5F_SCOPE_GLOBAL);
 }
 
+RunOutput::RunOutput() : impl_(std::make_unique<Impl>()) {}
 RunOutput::~RunOutput() = default;
+
+std::unique_ptr<RunOutput> RunOutput::reopen(const std::string& path, std::size_t rows) {
+  std::unique_ptr<RunOutput> out(new RunOutput());
+  Impl& impl = *out->impl_;
+  impl.file = h5::open_file_rw(path);
+  const hid_t f = impl.file.get();
+  out->run_id_ = h5::has_attribute(f, "run_id") ? h5::read_attribute_string(f, "run_id") : "";
+  impl.series_group = h5::open_group(f, "series");
+  for (const auto& d : defs()) {
+    impl.series.push_back(h5::Series::open(impl.series_group.get(), d.info.name));
+    if (impl.series.back().rows() < rows)
+      throw h5::Hdf5Error(fmt::format("'{}': series/{} has {} rows, the checkpoint was taken after {}", path,
+                                      d.info.name, impl.series.back().rows(), rows));
+  }
+  for (auto& series : impl.series) series.truncate(rows);
+  if (h5::exists(f, "final") && H5Ldelete(f, "final", H5P_DEFAULT) < 0)
+    throw h5::Hdf5Error(fmt::format("'{}': cannot remove /final", path));
+  h5::Handle summary = h5::open_group(f, "summary");
+  h5::write_attribute(summary.get(), "status", std::string("running"));
+  h5::write_attribute(summary.get(), "message", std::string());
+  out->samples_ = rows;
+  H5Fflush(f, H5F_SCOPE_GLOBAL);
+  return out;
+}
 
 void RunOutput::append(const Sample& s) {
   const auto& d = defs();

@@ -2,11 +2,19 @@
 
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "swell/engine/run_output.hpp"
 #include "swell/engine/simulation.hpp"
 
 namespace swell {
+namespace {
+// A failed checkpoint write, told apart from a numerical failure of the step.
+class CheckpointWriteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+}  // namespace
 
 double estimated_steps_left(const Simulation& sim) {
   const Config& c = sim.config();
@@ -40,13 +48,27 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
   auto wall = [&] { return std::chrono::duration<double>(clock::now() - start).count(); };
   RunResult result;
   const double interval = sim.config().output.interval;
+  const double checkpoint_interval = options.on_checkpoint ? options.checkpoint_interval : 0.0;
   auto record = [&](const Sample& s) {
     result.last = s;
     if (output) output->append(s);
     if (options.on_sample) options.on_sample(s);
   };
-  record(sim.sample());
-  double next_sample = sim.time() + interval;
+  RunnerState state;
+  if (options.resume) {
+    state = *options.resume;
+    result.last = sim.sample();  // the state's sample, already in the series
+  } else {
+    record(sim.sample());
+    state.samples = 1;
+    state.next_sample = sim.time() + interval;
+    state.next_checkpoint = sim.time() + checkpoint_interval;
+  }
+  const double wall_before = state.wall_seconds;
+  auto checkpoint = [&] {
+    state.wall_seconds = wall_before + wall();
+    options.on_checkpoint(sim, state);
+  };
   double next_progress = options.progress_interval;
   std::int64_t steps_at_report = sim.step_count();
   double wall_at_report = 0.0;
@@ -56,11 +78,24 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
       sim.step();
       const bool phase_ended = sim.phase() != before;
       const int signal = options.stop_signal ? options.stop_signal->load(std::memory_order_relaxed) : 0;
-      if (sim.time() >= next_sample || phase_ended || signal) {
+      const bool due = sim.time() >= state.next_sample || phase_ended;
+      if (due) {
         record(sim.sample());
-        while (next_sample <= sim.time()) next_sample += interval;
+        ++state.samples;
+        while (state.next_sample <= sim.time()) state.next_sample += interval;
+      }
+      if (checkpoint_interval > 0.0 && (signal || (sim.time() >= state.next_checkpoint && !sim.finished()))) {
+        while (state.next_checkpoint <= sim.time()) state.next_checkpoint += checkpoint_interval;
+        try {
+          checkpoint();
+        } catch (const std::exception& e) {
+          throw CheckpointWriteError(e.what());
+        }
       }
       if (signal) {
+        // The state where the run stopped, after the checkpoint: a resumed run drops this row,
+        // which an uninterrupted run does not have.
+        if (!due) record(sim.sample());
         result.status = "interrupted";
         result.signal = signal;
         result.message = "stopped by signal " + std::to_string(signal);
@@ -81,8 +116,12 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
   } catch (const NumericalError& e) {
     result.status = "failed";
     result.message = e.what();
+  } catch (const CheckpointWriteError& e) {
+    result.status = "failed";
+    result.message = std::string("cannot write the checkpoint: ") + e.what();
+    result.checkpoint_failed = true;
   }
-  result.wall_seconds = wall();
+  result.wall_seconds = wall_before + wall();
   if (output) output->finish(sim, result.last, result.status, result.message, result.wall_seconds);
   return result;
 }

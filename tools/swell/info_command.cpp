@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "swell/engine/checkpoint.hpp"
 #include "swell/engine/config.hpp"
 #include "swell/engine/hdf5_file.hpp"
 
@@ -20,12 +21,35 @@ std::string attribute_text(hid_t object, const std::string& name) {
   }
 }
 
+// A checkpoint: read and validated completely, as `swell resume` would.
+void checkpoint_info(const std::string& path) {
+  const Checkpoint c = read_checkpoint(path);
+  const SimulationState& s = c.state;
+  std::printf("%s", fmt::format("file        {}\nkind        checkpoint (valid)\nversion     {}\ncreated     {}\n"
+                                "config file {}\nseed        {}\nkernel      {}\n",
+                                path, c.version, c.created, c.run.config_file, c.config.disorder.seed, c.run.kernel)
+                        .c_str());
+  for (const auto& o : c.run.overrides) std::printf("override    %s\n", o.c_str());
+  std::printf("%s", fmt::format("time        {:.9g} us\nstep        {}\nphase       {}\nnu          {:.6f}\n"
+                                "particles   {}\npairs       {}\nsamples     {}\noutput      {}\n"
+                                "checkpoint every {:.6g} us\n",
+                                s.time, s.steps, phase_name(s.phase), s.volume_fraction, s.particles.size(),
+                                s.pairs.keys.size(), c.run.runner.samples, c.run.output_path,
+                                c.run.checkpoint_interval)
+                        .c_str());
+}
+
 }  // namespace
 
 int info_command(const std::string& path) {
   try {
     h5::Handle file = h5::open_file(path);
     const hid_t f = file.get();
+    if (h5::has_attribute(f, "kind") && h5::read_attribute_string(f, "kind") == "checkpoint") {
+      file.close();
+      checkpoint_info(path);
+      return 0;
+    }
     if (!h5::has_attribute(f, "creator") || h5::read_attribute_string(f, "creator") != "swell")
       throw h5::Hdf5Error(fmt::format("'{}' is not a swell output file (no creator = \"swell\" attribute)", path));
     std::printf("%s", fmt::format("file        {}\nversion     {}\ncreated     {}\nconfig file {}\nseed        {}\n"

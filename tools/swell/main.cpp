@@ -1,4 +1,4 @@
-// The swell command line: `swell run CONFIG.toml ...`, `swell sweep SWEEP.toml`, `swell info OUT.h5`.
+// The swell command line: `swell run CONFIG.toml ...`, `swell resume CHECKPOINT.h5`, `swell sweep SWEEP.toml`, `swell info OUT.h5`.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <omp.h>
@@ -29,6 +29,19 @@ int main(int argc, char** argv) {
       ->default_val("simd");
   run_cmd->add_flag("--quiet", run.quiet, "no progress reports on stderr");
   run_cmd->add_flag("--force", run.force, "overwrite an existing output file");
+  run_cmd->add_option("--checkpoint-every", run.checkpoint_every,
+                      "simulated time (us) between checkpoints; 0: none (default: 1/20 of the protocol)");
+  run_cmd->add_option("--checkpoint", run.checkpoint, "checkpoint file (default: OUTPUT stem + .checkpoint.h5)");
+
+  swell::cli::ResumeArgs resume;
+  CLI::App* resume_cmd = app.add_subcommand("resume", "continue a run from its checkpoint, bitwise as if never stopped");
+  resume_cmd->add_option("checkpoint", resume.checkpoint, "checkpoint file written by swell run")->required();
+  resume_cmd->add_option("-o,--output", resume.output,
+                         "write the series from the checkpoint on into this new file (default: continue the run's file)");
+  resume_cmd->add_option("--checkpoint-every", resume.checkpoint_every, "simulated time between checkpoints (default: the run's)");
+  resume_cmd->add_option("--threads", resume.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
+  resume_cmd->add_flag("--quiet", resume.quiet, "no progress reports on stderr");
+  resume_cmd->add_flag("--force", resume.force, "overwrite an existing -o file, or recompute a completed run's end");
 
   std::string info_file;
   CLI::App* info_cmd = app.add_subcommand("info", "print the parameters and summary of a run's HDF5 file");
@@ -52,6 +65,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   if (*run_cmd) return swell::cli::run_command(run);
+  if (*resume_cmd) return swell::cli::resume_command(resume);
   if (*info_cmd) return swell::cli::info_command(info_file);
   if (*sweep_cmd) return swell::cli::sweep_command(sweep);
   if (*keys_cmd) {

@@ -38,6 +38,10 @@ void silence_errors();  // turn off HDF5's automatic error printing (once per pr
 
 Handle create_file(const std::string& path);  // truncates
 Handle open_file(const std::string& path);    // read-only
+Handle open_file_rw(const std::string& path);  // read-write, the file must exist
+// A file whose metadata carries checksums (HDF5 1.8 format: superblock v2, object header v2),
+// so that a corrupted header or attribute fails to read instead of reading wrong values.
+Handle create_checksummed_file(const std::string& path);
 Handle create_group(hid_t parent, const std::string& name);
 Handle open_group(hid_t parent, const std::string& name);
 bool exists(hid_t parent, const std::string& path);
@@ -57,6 +61,9 @@ void write_dataset(hid_t parent, const std::string& name, const std::vector<doub
                    std::size_t cols = 0);
 void write_dataset(hid_t parent, const std::string& name, const std::vector<std::int64_t>& data, std::size_t rows,
                    std::size_t cols = 0);
+// The same, chunked with HDF5's Fletcher-32 filter: a corrupted byte of the data fails the read.
+void write_checksummed(hid_t parent, const std::string& name, const std::vector<double>& data);
+void write_checksummed(hid_t parent, const std::string& name, const std::vector<std::int64_t>& data);
 std::vector<double> read_dataset_double(hid_t parent, const std::string& name);
 std::vector<std::int64_t> read_dataset_int(hid_t parent, const std::string& name);
 std::vector<hsize_t> dataset_shape(hid_t parent, const std::string& name);
@@ -65,11 +72,16 @@ std::vector<hsize_t> dataset_shape(hid_t parent, const std::string& name);
 class Series {
  public:
   Series(hid_t parent, const std::string& name, bool integer, bool matrix3x3);
+  // An existing series dataset (to continue a run's file); its current length is kept.
+  static Series open(hid_t parent, const std::string& name);
+  hsize_t rows() const { return rows_; }
+  void truncate(hsize_t rows);  // drop the rows from `rows` on (rows <= rows())
   void append(const double* values);  // 1 or 9 values
   void append_int(std::int64_t value);
   hid_t id() const { return dataset_.get(); }
 
  private:
+  Series() = default;
   Handle dataset_;
   bool integer_ = false, matrix_ = false;
   hsize_t rows_ = 0;

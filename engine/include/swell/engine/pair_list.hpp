@@ -18,6 +18,18 @@ inline std::uint64_t pair_key(std::int32_t id_i, std::int32_t id_j) {
 
 class PairList {
  public:
+  // Everything a rebuild leaves behind and the rebuild test reads, for checkpoints: restoring it
+  // continues the list bitwise (the cell list is rebuilt from the stored positions).
+  struct State {
+    std::vector<std::int32_t> first, second;
+    std::vector<std::uint64_t> keys;
+    std::vector<double> x0, y0, z0, r0;  // positions and radii at the last build
+    double skin = 0.0, travel = 0.0, growth = 1.0, r_max0 = 0.0;
+    std::int64_t builds = 0;
+  };
+  State export_state() const;
+  void import_state(const State& state, double box_length);
+
   // Finds every pair with minimum-image distance < a_i + a_j + skin. Remembers positions and
   // radii for the rebuild test.
   void build(const Particles& particles, double box_length, double skin);

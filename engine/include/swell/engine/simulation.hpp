@@ -26,6 +26,24 @@ enum class KernelKind { Reference, Simd, SimdAvx2, SimdAvx512 };
 KernelKind parse_kernel_kind(const std::string& name);  // throws ConfigError
 const char* kernel_name(KernelKind kind);
 
+// Everything a Simulation holds besides its config, kernel and thread count: restoring it
+// continues the run bitwise (checkpoint.hpp writes and reads it). The random generator is
+// counter-based, keyed by (seed, id, purpose) and only used at the start, so the seed in the
+// config is its whole state.
+struct SimulationState {
+  Particles particles;
+  PairList::State pairs;
+  ContactTable history;                    // parallel to pairs, or to history_keys when keyed apart
+  PairResults results;                     // parallel to pairs
+  std::vector<std::uint64_t> history_keys;  // keys of history rows while history_keyed_apart
+  bool history_keyed_apart = false;
+  std::int64_t next_reorder_step = 0, reorders = 0;
+  Phase phase = Phase::Growth;
+  double time = 0.0, phase_start = 0.0, dt = 0.0;
+  double volume_fraction = 0.0, min_radius = 0.0;
+  std::int64_t steps = 0;
+};
+
 class Simulation {
  public:
   explicit Simulation(Config config, KernelKind kernel = KernelKind::Simd);
@@ -83,7 +101,14 @@ class Simulation {
   // Re-order particles in memory (new[k] = old[order[k]]); ids and history are kept.
   void reorder(const std::vector<std::int32_t>& order);
 
+  // The whole state, and a Simulation that continues from it bitwise (same config and kernel).
+  // from_state checks that the arrays fit the config and each other (std::invalid_argument);
+  // the values themselves are the caller's business (checkpoint.hpp validates them).
+  SimulationState export_state() const;
+  static Simulation from_state(Config config, KernelKind kernel, SimulationState state);
+
  private:
+  Simulation(Config config, KernelKind kernel, SimulationState&& state);  // from_state
   void initialize_lattice();  // G1
   void initialize_velocities();  // G2
   void rebuild_pairs();

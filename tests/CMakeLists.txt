@@ -33,3 +33,4 @@ add_test(NAME PlotSweep.WritesNonEmptyFigures
 set_tests_properties(PlotSweep.WritesNonEmptyFigures PROPERTIES LABELS unit TIMEOUT 300)
 add_test(NAME Reproduce.TinyStudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(Reproduce.TinyStudyEndToEnd PROPERTIES LABELS unit TIMEOUT 600)
+swell_test(test_checkpoint unit test_checkpoint.cpp)

@@ -91,16 +91,20 @@ void write_contents(const std::string& path, const SimulationState& s, const Con
                     const CheckpointRun& run) {
   h5::Handle file = h5::create_checksummed_file(path);
   const hid_t f = file.get();
-  h5::write_attribute(f, "creator", std::string("swell"));
-  h5::write_attribute(f, "kind", std::string(kKind));
-  h5::write_attribute(f, "version", std::string(kVersion));
-  h5::write_attribute(f, "created", now_utc());
-  h5::write_attribute(f, "config_source", run.config_source);
-  h5::write_attribute(f, "config_file", run.config_file);
-  h5::write_attribute(f, "overrides", join_lines(run.overrides));
-  h5::write_attribute(f, "config", to_toml(config));
+  h5::write_attribute_fixed(f, "creator", "swell");
+  h5::write_attribute_fixed(f, "kind", kKind);
+  h5::write_attribute_fixed(f, "version", kVersion);
+  h5::write_attribute_fixed(f, "created", now_utc());
+  h5::write_attribute_fixed(f, "config_file", run.config_file);
+  {
+    // Texts of any length as checksummed datasets (see write_attribute_fixed).
+    h5::Handle g = h5::create_group(f, "text");
+    h5::write_checksummed_text(g.get(), "config_source", run.config_source);
+    h5::write_checksummed_text(g.get(), "overrides", join_lines(run.overrides));
+    h5::write_checksummed_text(g.get(), "config", to_toml(config));
+  }
   h5::write_attribute(f, "seed", static_cast<std::int64_t>(config.disorder.seed));
-  h5::write_attribute(f, "kernel", run.kernel);
+  h5::write_attribute_fixed(f, "kernel", run.kernel);
 
   {
     h5::Handle g = h5::create_group(f, "simulation");
@@ -152,8 +156,8 @@ void write_contents(const std::string& path, const SimulationState& s, const Con
     h5::write_attribute(g.get(), "next_checkpoint", run.runner.next_checkpoint);
     h5::write_attribute(g.get(), "wall_seconds", run.runner.wall_seconds);
     h5::write_attribute(g.get(), "checkpoint_interval", run.checkpoint_interval);
-    h5::write_attribute(g.get(), "output_path", run.output_path);
-    h5::write_attribute(g.get(), "output_run_id", run.output_run_id);
+    h5::write_attribute_fixed(g.get(), "output_path", run.output_path);
+    h5::write_attribute_fixed(g.get(), "output_run_id", run.output_run_id);
     h5::write_attribute(g.get(), "output_first_sample", static_cast<std::int64_t>(run.output_first_sample));
   }
   if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) throw h5::Hdf5Error(fmt::format("HDF5: cannot flush '{}'", path));
@@ -176,7 +180,9 @@ class Reader {
     require(h5::exists(parent, name), fmt::format("group /{} is missing", name));
     return h5::open_group(parent, name);
   }
-  std::string where(const std::string& group, const std::string& name) const { return "/" + group + "/" + name; }
+  std::string where(const std::string& group, const std::string& name) const {
+    return group.empty() ? "/" + name : "/" + group + "/" + name;
+  }
 
   double attr_double(hid_t object, const std::string& group, const std::string& name) const {
     require(h5::has_attribute(object, name), fmt::format("attribute {} is missing", where(group, name)));
@@ -188,9 +194,19 @@ class Reader {
     require(h5::has_attribute(object, name), fmt::format("attribute {} is missing", where(group, name)));
     return h5::read_attribute_int(object, name);
   }
+  // Only fixed-length strings: a variable-length one would be read from the unchecked global
+  // heap, where a damaged length makes the HDF5 library read out of bounds.
   std::string attr_string(hid_t object, const std::string& group, const std::string& name) const {
     require(h5::has_attribute(object, name), fmt::format("attribute {} is missing", where(group, name)));
+    h5::Handle attr(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose, "open attribute " + name);
+    h5::Handle type(H5Aget_type(attr.get()), H5Tclose, "type of attribute " + name);
+    require(H5Tget_class(type.get()) == H5T_STRING && H5Tis_variable_str(type.get()) == 0,
+            fmt::format("attribute {} is not a fixed-length string", where(group, name)));
     return h5::read_attribute_string(object, name);
+  }
+  std::string string_data(hid_t g, const std::string& group, const std::string& name) const {
+    check_shape(g, group, name, -1);
+    return h5::read_text(g, name);
   }
 
   // A 1-D dataset of `rows` values (any length when rows < 0).
@@ -238,20 +254,23 @@ Checkpoint Reader::read() const {
   }
   const hid_t f = file.get();
   Checkpoint c;
-  require(h5::has_attribute(f, "creator") && h5::read_attribute_string(f, "creator") == "swell",
-          "not a swell file (no creator = \"swell\" attribute)");
-  require(h5::has_attribute(f, "kind") && h5::read_attribute_string(f, "kind") == kKind,
-          h5::exists(f, "series") ? "a swell output file, not a checkpoint (checkpoints end in .checkpoint.h5)"
-                                  : "not a swell checkpoint (no kind = \"checkpoint\" attribute)");
+  if (!h5::has_attribute(f, "kind"))
+    fail(h5::exists(f, "series") && h5::has_attribute(f, "creator")
+             ? "a swell output file, not a checkpoint (checkpoints end in .checkpoint.h5)"
+             : "not a swell checkpoint (no kind = \"checkpoint\" attribute)");
+  require(attr_string(f, "", "kind") == kKind && h5::has_attribute(f, "creator") &&
+              attr_string(f, "", "creator") == "swell",
+          "not a swell checkpoint (kind or creator attribute differs)");
   c.version = attr_string(f, "", "version");
   require(c.version == kVersion, fmt::format("written by swell {}, this is swell {}; a checkpoint continues only "
                                              "with the version that wrote it (run that version, or start again)",
                                              c.version, kVersion));
   c.created = attr_string(f, "", "created");
   CheckpointRun& run = c.run;
-  run.config_source = attr_string(f, "", "config_source");
   run.config_file = attr_string(f, "", "config_file");
-  run.overrides = split_lines(attr_string(f, "", "overrides"));
+  h5::Handle text = group(f, "text");
+  run.config_source = string_data(text.get(), "text", "config_source");
+  run.overrides = split_lines(string_data(text.get(), "text", "overrides"));
   run.kernel = attr_string(f, "", "kernel");
   try {
     c.config = parse_config(run.config_source, run.overrides, run.config_file);
@@ -259,7 +278,7 @@ Checkpoint Reader::read() const {
   } catch (const ConfigError& e) {
     fail(fmt::format("its configuration is not valid: {}", e.what()));
   }
-  require(to_toml(c.config) == attr_string(f, "", "config"),
+  require(to_toml(c.config) == string_data(text.get(), "text", "config"),
           "its configuration reads differently in this build (the stored effective config differs)");
 
   SimulationState& s = c.state;

@@ -92,7 +92,7 @@ Handle open_file_rw(const std::string& path) {
 Handle create_checksummed_file(const std::string& path) {
   silence_errors();
   Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "create file access properties");
-  check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_V18, H5F_LIBVER_V18), "set file format");
+  check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_V110, H5F_LIBVER_V110), "set file format");
   return Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), H5Fclose,
                 fmt::format("create file '{}'", path));
 }
@@ -127,6 +127,15 @@ void write_attribute(hid_t object, const std::string& name, const std::string& v
   Handle type = string_type();
   const char* p = value.c_str();
   write_attribute_raw(object, name, type.get(), &p);
+}
+void write_attribute_fixed(hid_t object, const std::string& name, const std::string& value) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
+  check_status(H5Tset_size(type.get(), std::max<std::size_t>(value.size(), 1)), "set string size");
+  check_status(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), "set string padding");
+  check_status(H5Tset_cset(type.get(), H5T_CSET_UTF8), "set string encoding");
+  std::string padded = value;
+  padded.resize(std::max<std::size_t>(value.size(), 1), '\0');
+  write_attribute_raw(object, name, type.get(), padded.data());
 }
 bool has_attribute(hid_t object, const std::string& name) { return H5Aexists(object, name.c_str()) > 0; }
 
@@ -221,6 +230,13 @@ void write_checksummed_raw(hid_t parent, const std::string& name, hid_t type, co
 }
 }  // namespace
 
+void write_checksummed_text(hid_t parent, const std::string& name, const std::string& text) {
+  write_checksummed_raw(parent, name, H5T_NATIVE_UCHAR, std::vector<unsigned char>(text.begin(), text.end()));
+}
+std::string read_text(hid_t parent, const std::string& name) {
+  const auto bytes = read_dataset_raw<unsigned char>(parent, name, H5T_NATIVE_UCHAR);
+  return std::string(bytes.begin(), bytes.end());
+}
 void write_checksummed(hid_t parent, const std::string& name, const std::vector<double>& data) {
   write_checksummed_raw(parent, name, H5T_NATIVE_DOUBLE, data);
 }

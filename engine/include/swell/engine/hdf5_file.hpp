@@ -39,7 +39,8 @@ void silence_errors();  // turn off HDF5's automatic error printing (once per pr
 Handle create_file(const std::string& path);  // truncates
 Handle open_file(const std::string& path);    // read-only
 Handle open_file_rw(const std::string& path);  // read-write, the file must exist
-// A file whose metadata carries checksums (HDF5 1.8 format: superblock v2, object header v2),
+// A file whose metadata carries checksums (HDF5 1.10 format: superblock v3, object headers v2, single-chunk
+// and fixed-array chunk indices; the 1.8 format still indexes chunks with unchecked v1 B-trees),
 // so that a corrupted header or attribute fails to read instead of reading wrong values.
 Handle create_checksummed_file(const std::string& path);
 Handle create_group(hid_t parent, const std::string& name);
@@ -49,6 +50,9 @@ bool exists(hid_t parent, const std::string& path);
 void write_attribute(hid_t object, const std::string& name, double value);
 void write_attribute(hid_t object, const std::string& name, std::int64_t value);
 void write_attribute(hid_t object, const std::string& name, const std::string& value);
+// A fixed-length string, stored in the object header itself: with create_checksummed_file the
+// header's checksum covers it (a variable-length string lives in the unchecked global heap).
+void write_attribute_fixed(hid_t object, const std::string& name, const std::string& value);
 bool has_attribute(hid_t object, const std::string& name);
 double read_attribute_double(hid_t object, const std::string& name);
 std::int64_t read_attribute_int(hid_t object, const std::string& name);
@@ -64,6 +68,9 @@ void write_dataset(hid_t parent, const std::string& name, const std::vector<std:
 // The same, chunked with HDF5's Fletcher-32 filter: a corrupted byte of the data fails the read.
 void write_checksummed(hid_t parent, const std::string& name, const std::vector<double>& data);
 void write_checksummed(hid_t parent, const std::string& name, const std::vector<std::int64_t>& data);
+// Text of any length as a checksummed 1-D byte dataset.
+void write_checksummed_text(hid_t parent, const std::string& name, const std::string& text);
+std::string read_text(hid_t parent, const std::string& name);
 std::vector<double> read_dataset_double(hid_t parent, const std::string& name);
 std::vector<std::int64_t> read_dataset_int(hid_t parent, const std::string& name);
 std::vector<hsize_t> dataset_shape(hid_t parent, const std::string& name);

@@ -34,3 +34,4 @@ set_tests_properties(PlotSweep.WritesNonEmptyFigures PROPERTIES LABELS unit TIME
 add_test(NAME Reproduce.TinyStudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(Reproduce.TinyStudyEndToEnd PROPERTIES LABELS unit TIMEOUT 600)
 swell_test(test_checkpoint unit test_checkpoint.cpp)
+swell_test(test_resume_cli unit test_resume_cli.cpp)

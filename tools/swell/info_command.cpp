@@ -51,7 +51,7 @@ int info_command(const std::string& path) {
       return 0;
     }
     if (!h5::has_attribute(f, "creator") || h5::read_attribute_string(f, "creator") != "swell")
-      throw h5::Hdf5Error(fmt::format("'{}' is not a swell output file (no creator = \"swell\" attribute)", path));
+      throw h5::Hdf5Error(fmt::format("'{}' is not a swell output file or checkpoint (no creator = \"swell\" attribute)", path));
     std::printf("%s", fmt::format("file        {}\nversion     {}\ncreated     {}\nconfig file {}\nseed        {}\n"
                                   "kernel      {}\nthreads     {}\n",
                                   path, h5::read_attribute_string(f, "version"), h5::read_attribute_string(f, "created"),

@@ -46,7 +46,7 @@ swell::CheckpointRun run_info(const std::string& output) {
   return r;
 }
 
-swell::RunMetadata meta() { return {"", "case.toml", kCase, "simd", 1, {}, 0}; }
+swell::RunMetadata meta() { return {"", "case.toml", kCase, "simd", 1}; }
 
 swell::Config config() { return swell::parse_config("", kCase); }
 

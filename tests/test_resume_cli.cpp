@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -85,7 +86,7 @@ std::string config_file() {
 // N = 64 grown to nu = 0.65 and relaxed: adhesive, sliding and rolling contacts. `rate` sets
 // the length: 20 takes ~0.3 s, 0.75 a few seconds.
 std::vector<std::string> run_args(const std::string& out, const std::string& rate, const std::string& every) {
-  return {"run", config_file(), "-o", out, "--quiet", "--threads", "1", "--checkpoint-every", every,
+  return {"run", config_file(), "-o", out, "--quiet", "--threads", "1", "--checkpoint-every", every, "--keep-checkpoint",
           "--set", "system.n_per_side=4", "--set", "system.box_length=0.008333333333333333",
           "--set", "growth.rate=" + rate, "--set", "growth.target_volume_fraction=0.65",
           "--set", "disorder.speed=0.3", "--set", "output.interval=0.0005", "--set", "relaxation.duration=0.02"};
@@ -102,6 +103,16 @@ int wait_for(pid_t pid) {
 
 }  // namespace
 
+TEST(Resume, CompletedRunRemovesItsCheckpointUnlessKept) {
+  const std::string out = fresh("removed.h5");
+  std::vector<std::string> args = run_args(out, "20", "0.004");
+  args.erase(std::find(args.begin(), args.end(), "--keep-checkpoint"));
+  ASSERT_EQ(run_swell(args).code, 0);
+  EXPECT_TRUE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(checkpoint_of(out)));
+  EXPECT_FALSE(fs::exists(checkpoint_of(out) + ".tmp"));
+}
+
 TEST(Resume, ContinuesInTheSameFileOrANewOneBitwise) {
   const std::string whole = fresh("whole.h5"), part = fresh("part.h5"), tail = fresh("tail.h5");
   ASSERT_EQ(run_swell(run_args(whole, "20", "0")).code, 0);
@@ -115,7 +126,7 @@ TEST(Resume, ContinuesInTheSameFileOrANewOneBitwise) {
   Outcome r = run_swell({"resume", checkpoint, "--quiet"});
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("holds a completed run: pass --force"));
-  r = run_swell({"resume", checkpoint, "-o", tail, "--quiet"});
+  r = run_swell({"resume", checkpoint, "-o", tail, "--quiet", "--keep-checkpoint"});
   ASSERT_EQ(r.code, 0) << r.err;
   std::int64_t first_sample = 0;
   {
@@ -125,7 +136,7 @@ TEST(Resume, ContinuesInTheSameFileOrANewOneBitwise) {
   }
   EXPECT_GT(first_sample, 10);
   swell_test::expect_same_run(whole, tail, static_cast<std::size_t>(first_sample));
-  r = run_swell({"resume", checkpoint, "--quiet", "--force"});
+  r = run_swell({"resume", checkpoint, "--quiet", "--force", "--keep-checkpoint"});
   ASSERT_EQ(r.code, 0) << r.err;
   swell_test::expect_same_run(whole, part);
   r = run_swell({"resume", checkpoint, "-o", tail, "--quiet"});

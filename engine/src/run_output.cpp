@@ -128,10 +128,6 @@ RunOutput::RunOutput(const std::string& path, const Config& config, const RunMet
   h5::write_attribute(f, "units", std::string("time 1 us, length 10 mm, mass 1 mg"));
   run_id_ = new_run_id();
   h5::write_attribute(f, "run_id", run_id_);
-  if (!meta.resumed_from.empty()) {
-    h5::write_attribute(f, "resumed_from", meta.resumed_from);
-    h5::write_attribute(f, "first_sample", meta.first_sample);
-  }
 
   h5::Handle params = h5::create_group(f, "parameters");
   std::string section;
@@ -188,6 +184,11 @@ std::unique_ptr<RunOutput> RunOutput::reopen(const std::string& path, std::size_
   out->samples_ = rows;
   H5Fflush(f, H5F_SCOPE_GLOBAL);
   return out;
+}
+
+void RunOutput::mark_resumed(const std::string& checkpoint, std::int64_t first_sample) {
+  h5::write_attribute(impl_->file.get(), "resumed_from", checkpoint);
+  h5::write_attribute(impl_->file.get(), "first_sample", first_sample);
 }
 
 void RunOutput::append(const Sample& s) {

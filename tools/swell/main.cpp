@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--checkpoint-every", run.checkpoint_every,
                       "simulated time (us) between checkpoints; 0: none (default: 1/20 of the protocol)");
   run_cmd->add_option("--checkpoint", run.checkpoint, "checkpoint file (default: OUTPUT stem + .checkpoint.h5)");
+  run_cmd->add_flag("--keep-checkpoint", run.keep_checkpoint, "keep the checkpoint when the run completes");
 
   swell::cli::ResumeArgs resume;
   CLI::App* resume_cmd = app.add_subcommand("resume", "continue a run from its checkpoint, bitwise as if never stopped");
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
   resume_cmd->add_option("--checkpoint-every", resume.checkpoint_every, "simulated time between checkpoints (default: the run's)");
   resume_cmd->add_option("--threads", resume.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
   resume_cmd->add_flag("--quiet", resume.quiet, "no progress reports on stderr");
+  resume_cmd->add_flag("--keep-checkpoint", resume.keep_checkpoint, "keep the checkpoint when the run completes");
   resume_cmd->add_flag("--force", resume.force, "overwrite an existing -o file, or recompute a completed run's end");
 
   std::string info_file;

@@ -55,6 +55,7 @@ int resume_command(const ResumeArgs& args) {
     if (args.checkpoint_every != kDefaultCheckpointEvery) session.run.checkpoint_interval = args.checkpoint_every;
     session.checkpoint_path = fs::absolute(args.checkpoint).string();
     session.quiet = args.quiet;
+    session.keep_checkpoint = args.keep_checkpoint;
     const std::int64_t samples = c.run.runner.samples;
     if (args.output.empty()) {
       check_own_output(c, args.force);
@@ -65,9 +66,9 @@ int resume_command(const ResumeArgs& args) {
         throw ConfigError(fmt::format("output file '{}' exists: choose another with -o or pass --force to overwrite",
                                       args.output));
       session.output_path = args.output;
-      RunMetadata meta{c.run.config_source, c.run.config_file, c.run.overrides, c.run.kernel, threads,
-                       session.checkpoint_path, samples};
+      RunMetadata meta{c.run.config_source, c.run.config_file, c.run.overrides, c.run.kernel, threads};
       output = std::make_unique<RunOutput>(args.output, c.config, meta);
+      output->mark_resumed(session.checkpoint_path, samples);
       session.run.output_path = fs::absolute(args.output).string();
       session.run.output_first_sample = samples;
     }

@@ -49,7 +49,7 @@ int run_command(const RunArgs& args) {
   const int threads = args.threads > 0 ? args.threads : omp_get_num_procs();
   omp_set_num_threads(threads);
 
-  RunMetadata meta{source, args.config, args.overrides, args.kernel, threads, {}, 0};
+  RunMetadata meta{source, args.config, args.overrides, args.kernel, threads};
   try {
     Simulation sim(config, kernel);
     sim.set_threads(threads);
@@ -58,6 +58,7 @@ int run_command(const RunArgs& args) {
     session.output_path = out_path;
     session.checkpoint_path = checkpoint_path;
     session.quiet = args.quiet;
+    session.keep_checkpoint = args.keep_checkpoint;
     CheckpointRun& run = session.run;
     run.config_source = source;
     run.config_file = args.config;

@@ -15,6 +15,7 @@ struct RunArgs {
   std::string config, output, kernel = "simd";
   std::string checkpoint;  // checkpoint path; empty: OUT.checkpoint.h5
   double checkpoint_every = kDefaultCheckpointEvery;  // simulated time; 0: none
+  bool keep_checkpoint = false;                       // keep it when the run completes
   std::vector<std::string> overrides;
   int threads = 0;
   bool quiet = false, force = false;
@@ -27,6 +28,7 @@ int run_command(const RunArgs& args);
 struct ResumeArgs {
   std::string checkpoint, output;  // output empty: continue in the run's own file
   double checkpoint_every = kDefaultCheckpointEvery;  // not given: the run's interval
+  bool keep_checkpoint = false;
   int threads = 0;
   bool quiet = false, force = false;
 };

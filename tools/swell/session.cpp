@@ -40,6 +40,8 @@ int drive(Simulation& sim, RunOutput& output, Session& session, const RunnerStat
     };
   }
   const RunResult result = run(sim, &output, options);
+  if (result.status == "completed" && options.on_checkpoint && !session.keep_checkpoint)
+    std::remove(session.checkpoint_path.c_str());
   const Sample& s = result.last;
   std::printf("%s", fmt::format("status      {}\n"
                                 "output      {}\n"

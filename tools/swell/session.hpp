@@ -15,6 +15,9 @@ struct Session {
   std::string checkpoint_path;  // where checkpoints go
   CheckpointRun run;            // written into every checkpoint (runner state filled in)
   bool quiet = false;
+  // A completed run's checkpoint is removed unless kept: it is only needed to continue an
+  // unfinished run, and left next to the outputs it would be globbed with them (out/*.h5).
+  bool keep_checkpoint = false;
 };
 
 // Runs to the end (or a signal) and prints the summary. Exit codes: 0 completed, 3 numerical

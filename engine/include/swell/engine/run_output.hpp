@@ -21,10 +21,6 @@ struct RunMetadata {
   std::vector<std::string> overrides;  // --set arguments
   std::string kernel = "reference";
   int threads = 1;
-  // A file started by `swell resume -o`: the checkpoint it continues and the index of its first
-  // row in the run's series (the rows before it are in the file the run wrote first).
-  std::string resumed_from;
-  std::int64_t first_sample = 0;
 };
 
 extern const char* const kVersion;  // program version written to every file
@@ -46,6 +42,10 @@ class RunOutput {
   // (the later ones were written after the checkpoint and will be written again), removes
   // /final and sets the status back to "running". Throws h5::Hdf5Error.
   static std::unique_ptr<RunOutput> reopen(const std::string& path, std::size_t rows);
+
+  // A file started by `swell resume -o`: records the checkpoint it continues and the index of
+  // its first row in the run's series (the rows before it are in the file the run wrote first).
+  void mark_resumed(const std::string& checkpoint, std::int64_t first_sample);
 
   void append(const Sample& sample);
   // status: "completed", "interrupted" or "failed"; writes /final and /summary and closes.

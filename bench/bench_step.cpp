@@ -1,7 +1,7 @@
 // One full time step of the swelling run (paper case, N = 1728 unless the state says otherwise):
 //  - BM_StepDilute: the dilute start, made in-process (2000 steps after the lattice start);
 //  - BM_StepState/<state>/<kernel>/<threads>: from a state file (a run's HDF5 with /final), by
-//    default bench/peers/states/{dilute,dense}.h5 made by bench/peers/make_states.sh, or the
+//    default bench/peers/states/{dilute,loose,dense}.h5 made by bench/peers/make_states.sh, or the
 //    files named in SWELL_STATES (space separated). The state's own config is used, and the
 //    growth continues from the state's solid fraction towards 0.75 (a state at 0.75 relaxes).
 // Run: build/bench/bench_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
@@ -90,7 +90,7 @@ void register_states() {
     std::istringstream in(env);
     for (std::string p; in >> p;) paths.push_back(p);
   } else {
-    for (const char* name : {"dilute", "dense"}) {
+    for (const char* name : {"dilute", "loose", "dense"}) {
       const auto p = std::filesystem::path(SWELL_SOURCE_DIR) / "bench" / "peers" / "states" / (std::string(name) + ".h5");
       if (std::filesystem::exists(p)) paths.push_back(p.string());
     }

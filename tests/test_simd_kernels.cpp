@@ -12,6 +12,7 @@
 #include "swell/engine/config.hpp"
 #include "swell/engine/simulation.hpp"
 #include "swell/kernels/contact_loop.hpp"
+#include "swell/kernels/packed.hpp"
 #include "swell/kernels/reference.hpp"
 
 using namespace swell;
@@ -257,6 +258,43 @@ TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
   const Sample sa = one.sample(), sb = two.sample();
   EXPECT_EQ(std::memcmp(&sa.pressure, &sb.pressure, sizeof(double)), 0);
   EXPECT_EQ(sa.contacts, sb.contacts);
+}
+
+TEST(SimdKernel, SparseBatchesAreDeferredAndGiveEachPairItsOwnBits) {
+  // Few touching pairs among many apart (the loose packing's candidates): batches with fewer than
+  // half their lanes touching are reset and computed later in full batches. Against the
+  // reference to 1e-12, and bitwise against each pair computed alone (the scalar path), with the
+  // particles gathered and packed: a pair's result must not depend on its batch.
+  const ContactParams p = paper_params();
+  const std::size_t m = 203;
+  Arrays base = random_contacts(m, p, 5);
+  std::size_t touching = 0;
+  for (std::size_t k = 0; k < m; ++k)
+    if (k % 5 != 0) base.x[2 * k] += 0.1;  // apart, with the old history left in place
+  Arrays ref = base;
+  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, m, 1.0, p, 1e-6);
+  for (std::size_t k = 0; k < m; ++k) touching += (ref.flags[k] & kTouching) ? 1 : 0;
+  ASSERT_GT(touching, 30u);
+  Arrays alone = base;
+  for (std::size_t k = 0; k < m; ++k)
+    contact_loop_simd(SimdArch::Best, alone.particles(), alone.pairs(), alone.history(), alone.results(), k, k + 1, 1.0,
+                      p, 1e-6);
+  for (bool packed : {false, true}) {
+    Arrays simd = base;
+    std::vector<double, xsimd::aligned_allocator<double, 64>> buffer(kPackedStride * simd.x.size());
+    ParticleView view = simd.particles();
+    if (packed) {
+      pack_particles(view, simd.x.size(), buffer.data());
+      view.packed = buffer.data();
+    }
+    contact_loop_simd(SimdArch::Best, view, simd.pairs(), simd.history(), simd.results(), 0, m, 1.0, p, 1e-6);
+    expect_same(ref, simd, m);
+    for (std::size_t k = 0; k < m; ++k) {
+      ASSERT_EQ(simd.flags[k], alone.flags[k]) << "pair " << k;
+      for (std::size_t f = 0; f < 11; ++f) ASSERT_EQ(simd.out[f][k], alone.out[f][k]) << "result " << f << " pair " << k;
+      for (std::size_t f = 0; f < 10; ++f) ASSERT_EQ(simd.h[f][k], alone.h[f][k]) << "history " << f << " pair " << k;
+    }
+  }
 }
 
 TEST(SimdKernel, BatchesOfApartPairsAreResetLikeTheReference) {

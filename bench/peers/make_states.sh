@@ -3,6 +3,8 @@
 #   states/dilute.h5  nu = 0.0582: the lattice with swell's seeded random velocities, grown from
 #                     nu0 = 0.05791 for ~18,500 steps (swell has no "export the state at t = 0";
 #                     this is the closest it can get: Z ~ 0.56 from the first adhesive impacts)
+#   states/loose.h5   nu = 0.45 (Z ~ 0.9 among ~4 candidate pairs per particle: the middle of the
+#                     run, where most candidates do not touch), for bench_step only
 #   states/dense.h5   nu = 0.64 (Z ~ 6), grown with the paper case, ~5e6 steps, a few minutes
 # Both use examples/paper.toml (mu = 0.01, mu_r = mu_o = 0.1) with nothing else changed.
 # stderr of each run (swell's progress lines, with steps/s) is kept in states/<name>.log.
@@ -42,4 +44,5 @@ make_state() {  # NAME NU_MAX
 }
 
 make_state dilute 0.0582
+make_state loose 0.45
 make_state dense 0.64

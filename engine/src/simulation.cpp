@@ -305,17 +305,26 @@ void Simulation::add_contact_forces(double dt) {
   check_overlaps();
   // Add the per-pair results in pair order: the sum does not depend on how pairs were computed.
   // Pairs are sorted by (id_i, id_j): a run of pairs shares its first particle, whose sums are
-  // kept in registers for the run (a fixed order, as the per-pair results are). Pairs apart have
-  // zero results (the kernels write +0.0), so every pair is added without a branch.
+  // kept in registers for the run (a fixed order, as the per-pair results are). Pairs apart
+  // have zero results and are left out: most candidates of a loose packing do not touch.
   const auto* __restrict pi = pairs_.first().data();
   const auto* __restrict pj = pairs_.second().data();
+  const std::uint8_t* __restrict flags = results.flags;
+  touching_.resize(m);
+  std::int32_t* __restrict list = touching_.data();
+  std::size_t count = 0;
+  for (std::size_t q = 0; q < m; ++q) {  // branch-free: the pair is written, kept if it touches
+    list[count] = static_cast<std::int32_t>(q);
+    count += flags[q] & kernels::kTouching;
+  }
   const kernels::PairResultView r = results;
   Kinematics k(p);
-  std::size_t q = 0;
-  while (q < m) {
-    const auto i = static_cast<std::size_t>(pi[q]);
+  std::size_t t = 0;
+  while (t < count) {
+    const auto i = static_cast<std::size_t>(pi[list[t]]);
     double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
-    for (; q < m && static_cast<std::size_t>(pi[q]) == i; ++q) {
+    for (; t < count && static_cast<std::size_t>(pi[list[t]]) == i; ++t) {
+      const auto q = static_cast<std::size_t>(list[t]);
       const auto j = static_cast<std::size_t>(pj[q]);
       fx += r.fx[q], fy += r.fy[q], fz += r.fz[q];
       tx += r.tix[q], ty += r.tiy[q], tz += r.tiz[q];

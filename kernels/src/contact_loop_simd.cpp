@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <vector>
 
 #include "swell/kernels/contact_law.hpp"
 #include "swell/kernels/contact_loop.hpp"
@@ -146,10 +147,16 @@ inline std::uint64_t spread_to_bytes(std::uint64_t bits) {
 #endif
 }
 
-// One block of width(T) pairs starting at k.
+// Pair indices whose law is run later in full batches (see block()).
+using Deferred = std::vector<std::int32_t>;
+
+// One block of width(T) pairs starting at k. With `deferred`, a batch in which only a few pairs
+// touch (the common case while the packing is loose: many candidates, few contacts) gets its
+// overlaps and the N8 reset of the pairs apart, and its touching pairs are appended to
+// `deferred`, to be computed in full batches by run_deferred().
 template <class T>
 void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
-           std::size_t k, double box_length, const ContactParams& params, double dt) {
+           std::size_t k, double box_length, const ContactParams& params, double dt, Deferred* deferred) {
   using Tr = Traits<T>;
   constexpr std::size_t W = Tr::width;
   const std::int32_t* ii = pairs.i + k;
@@ -165,13 +172,20 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
     // A batch of pairs that are all apart (the common case among the candidates of the dilute
     // phase) needs only its overlap and the N8 reset, not the law.
     const T overlap = radius_i + radius_j - lanes::norm(branch);
-    if (xsimd::none(overlap > T(0.0))) {
+    const auto touching = overlap > T(0.0);
+    const std::uint64_t bits = lane_bits(touching);
+    // Deferring costs a copy in and out per pair, about a sixth of a batch (bench_kernels).
+    if (bits == 0 || (deferred && __builtin_popcountll(bits) < static_cast<int>(W / 2))) {
       Tr::store(out.overlap + k, overlap);
       for (double* a : {out.fx, out.fy, out.fz, out.tix, out.tiy, out.tiz, out.tjx, out.tjy, out.tjz,
-                        out.normal_force, h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x, h.roll_y,
-                        h.roll_z, h.twist_x, h.twist_y, h.twist_z})
+                        out.normal_force})
         Tr::store(a + k, T(0.0));
-      for (std::size_t l = 0; l < W; ++l) out.flags[k + l] = 0;
+      std::memset(out.flags + k, 0, W);
+      for (double* a : {h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x, h.roll_y, h.roll_z, h.twist_x,
+                        h.twist_y, h.twist_z})
+        Tr::store(a + k, bits == 0 ? T(0.0) : lanes::select(touching, Tr::load(a + k), T(0.0)));
+      for (std::uint64_t b = bits; b; b &= b - 1)
+        deferred->push_back(static_cast<std::int32_t>(k + static_cast<std::size_t>(__builtin_ctzll(b))));
       return;
     }
   }
@@ -204,13 +218,54 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
   }
 }
 
+// The deferred pairs in full batches: their pair indices, history and results are copied into
+// a batch-sized staging block, the law runs on it, and the results are copied back.
+template <class T>
+void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
+                  const Deferred& list, double box_length, const ContactParams& params, double dt) {
+  constexpr std::size_t W = Traits<T>::width;
+  double* const history[10] = {h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x,
+                               h.roll_y,      h.roll_z,  h.twist_x, h.twist_y, h.twist_z};
+  double* const results[11] = {out.fx,  out.fy,  out.fz,  out.tix,          out.tiy,    out.tiz,
+                               out.tjx, out.tjy, out.tjz, out.normal_force, out.overlap};
+  std::size_t d = 0;
+  for (; d + W <= list.size(); d += W) {
+    alignas(64) std::int32_t si[W], sj[W];
+    alignas(64) double sh[10][W], so[11][W];
+    alignas(64) std::uint8_t sf[W];
+    for (std::size_t l = 0; l < W; ++l) {
+      const auto q = static_cast<std::size_t>(list[d + l]);
+      si[l] = pairs.i[q], sj[l] = pairs.j[q];
+      for (std::size_t f = 0; f < 10; ++f) sh[f][l] = history[f][q];
+    }
+    const PairView staged_pairs{si, sj};
+    const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
+    const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],  so[5],
+                                        so[6], so[7], so[8], so[9], so[10], sf};
+    block<T>(p, staged_pairs, staged_history, staged_results, 0, box_length, params, dt, nullptr);
+    for (std::size_t l = 0; l < W; ++l) {
+      const auto q = static_cast<std::size_t>(list[d + l]);
+      for (std::size_t f = 0; f < 10; ++f) history[f][q] = sh[f][l];
+      for (std::size_t f = 0; f < 11; ++f) results[f][q] = so[f][l];
+      out.flags[q] = sf[l];
+    }
+  }
+  for (; d < list.size(); ++d)
+    block<double>(p, pairs, h, out, static_cast<std::size_t>(list[d]), box_length, params, dt, nullptr);
+}
+
+// Every lane's result depends on that pair alone (batch-level tests only skip work), so the
+// deferral, which depends on the neighbours in the batch and on the range, changes no bit.
 template <class T>
 void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
           std::size_t begin, std::size_t end, double box_length, const ContactParams& params, double dt) {
   constexpr std::size_t W = Traits<T>::width;
+  thread_local Deferred deferred;
+  deferred.clear();
   std::size_t k = begin;
-  for (; k + W <= end; k += W) block<T>(p, pairs, h, out, k, box_length, params, dt);
-  for (; k < end; ++k) block<double>(p, pairs, h, out, k, box_length, params, dt);
+  for (; k + W <= end; k += W) block<T>(p, pairs, h, out, k, box_length, params, dt, &deferred);
+  for (; k < end; ++k) block<double>(p, pairs, h, out, k, box_length, params, dt, nullptr);
+  run_deferred<T>(p, pairs, h, out, deferred, box_length, params, dt);
 }
 
 }  // namespace

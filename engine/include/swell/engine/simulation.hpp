@@ -129,6 +129,7 @@ class Simulation {
   ContactTable history_;
   PairResults results_;
   aligned_vector<double> packed_;  // the kernel's packed copy of the particles, refilled every step
+  std::vector<std::int32_t> touching_;  // pairs in contact this step, in pair order (for the sum)
   std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
   bool history_keyed_apart_ = false;
   std::int64_t next_reorder_step_ = 0, reorders_ = 0;

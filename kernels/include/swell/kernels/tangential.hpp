@@ -17,14 +17,14 @@ SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const 
   const auto keep_b = lanes::both(length_b != T(0.0), proj_b != T(0.0));
   const T qa = lanes::select(keep_a, proj_a, T(1.0)), qb = lanes::select(keep_b, proj_b, T(1.0));
   const T product = qa * qb;
-  T ratio_a, ratio_b;
-  if (lanes::none(product < T(1e-280))) {
-    const T reciprocal = T(1.0) / product;
-    ratio_a = length_a * (qb * reciprocal);
-    ratio_b = length_b * (qa * reciprocal);
-  } else {
-    ratio_a = length_a / qa;
-    ratio_b = length_b / qb;
+  // Each lane's result depends on its own values only (the batch-level test just skips work),
+  // so a pair gives the same bits in any batch and in the scalar remainder.
+  const T reciprocal = T(1.0) / product;
+  T ratio_a = length_a * (qb * reciprocal), ratio_b = length_b * (qa * reciprocal);
+  const auto tiny = product < T(1e-280);
+  if (!lanes::none(tiny)) {
+    ratio_a = lanes::select(tiny, length_a / qa, ratio_a);
+    ratio_b = lanes::select(tiny, length_b / qb, ratio_b);
   }
   a = pa * lanes::select(keep_a, lanes::sqrt(ratio_a), T(0.0));
   b = pb * lanes::select(keep_b, lanes::sqrt(ratio_b), T(0.0));

@@ -13,6 +13,7 @@ option(SWELL_NATIVE "Target the build machine's instruction set (-march=native)"
 option(SWELL_BUILD_TESTS "Build the GoogleTest programs" ON)
 option(SWELL_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(SWELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SWELL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; implies the sanitizers)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(xsimd REQUIRED)
@@ -38,9 +39,23 @@ if(SWELL_NATIVE)
 else()
   target_compile_options(swell_arch INTERFACE -march=x86-64-v2)
 endif()
-if(SWELL_SANITIZE)
-  target_compile_options(swell_arch INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
-  target_link_options(swell_arch INTERFACE -fsanitize=address,undefined)
+# Sanitizers (docs/robustness.md). -fno-sanitize-recover makes a UBSan finding abort like an
+# ASan one, so a finding fails the test that triggered it instead of printing and going on.
+set(SWELL_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+if(SWELL_FUZZ)
+  # libFuzzer is clang's; g++ has no -fsanitize=fuzzer. Say so before anything is compiled.
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SWELL_FUZZ=ON needs clang (libFuzzer), but the C++ compiler is "
+      "${CMAKE_CXX_COMPILER_ID} (${CMAKE_CXX_COMPILER}). Use a fresh build directory: "
+      "cmake -S . -B build-fuzz -DSWELL_FUZZ=ON -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ "
+      "(Debian packages: bash tools/setup.sh --extras)")
+  endif()
+  # Every library is instrumented for coverage; only the fuzz targets link libFuzzer's main.
+  target_compile_options(swell_arch INTERFACE ${SWELL_SANITIZER_FLAGS} -fsanitize=fuzzer-no-link)
+  target_link_options(swell_arch INTERFACE -fsanitize=address,undefined -fsanitize=fuzzer-no-link)
+elseif(SWELL_SANITIZE)
+  target_compile_options(swell_arch INTERFACE ${SWELL_SANITIZER_FLAGS})
+  target_link_options(swell_arch INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 
 add_subdirectory(kernels)

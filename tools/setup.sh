@@ -11,9 +11,9 @@ packages=(
   libtomlplusplus-dev libcli11-dev libfmt-dev
   python3-numpy python3-h5py python3-matplotlib
 )
-# Optional extras (peer benchmarks, fuzzing): `tools/setup.sh --extras`.
+# Optional extras (peer benchmarks, fuzzing with clang): `tools/setup.sh --extras`.
 if [[ "${1:-}" == "--extras" ]]; then
-  packages+=(lammps clang libclang-rt-14-dev)
+  packages+=(lammps clang libclang-rt-14-dev libomp-dev)  # clang: libFuzzer, sanitizers, OpenMP
 fi
 
 missing=()

@@ -121,7 +121,11 @@ RunOutput::RunOutput(const std::string& path, const Config& config, const RunMet
   h5::Handle params = h5::create_group(f, "parameters");
   std::string section;
   h5::Handle group;
-  for (const auto& [info, value] : config_values(config)) {
+  // A plain loop variable, not a structured binding: C++17 does not let a lambda capture a
+  // binding (g++ accepts it, clang rejects it).
+  for (const auto& field : config_values(config)) {
+    const FieldInfo& info = field.first;
+    const FieldValue& value = field.second;
     if (info.section != section) {
       section = info.section;
       group = h5::create_group(params.get(), section);

@@ -106,12 +106,13 @@ void register_states() {
     }
     benchmark::RegisterBenchmark(("BM_PairListBuild/" + stem).c_str(), BM_PairListBuild, path)->UseRealTime();
     if (stem == "dense")
-      for (int copies : {1, 2, 4})
+      // copies = 10 is the large-system case of docs/benchmarks.md (N = 1.728e6 > 1e6).
+      for (int copies : {1, 2, 4, 10})
         for (int threads : {1, 2}) {
           const std::string name = "BM_StepScaling/N:" + std::to_string(1728 * copies * copies * copies) +
                                    "/threads:" + std::to_string(threads);
           benchmark::RegisterBenchmark(name.c_str(), BM_StepScaling, path, copies, threads)
-              ->MinTime(copies == 4 ? 3.0 : 1.0)
+              ->MinTime(copies >= 4 ? 3.0 : 1.0)
               ->UseRealTime();
         }
   }

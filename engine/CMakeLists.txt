@@ -11,6 +11,7 @@ add_library(swell_engine
   src/simulation.cpp
   src/state_file.cpp
   src/stability.cpp
+  src/memory_estimate.cpp
 )
 add_library(swell::engine ALIAS swell_engine)
 target_include_directories(swell_engine PUBLIC

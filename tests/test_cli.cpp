@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -40,10 +41,11 @@ std::string read_all(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// Runs swell with arguments; returns exit code and both streams.
-Outcome run_swell(const std::vector<std::string>& args) {
+// Runs swell with arguments (and `env`, e.g. "VAR=value ", before the command); returns exit code
+// and both streams.
+Outcome run_swell(const std::vector<std::string>& args, const std::string& env = "") {
   const fs::path dir = scratch();
-  std::string cmd = std::string("'") + SWELL_BINARY + "'";
+  std::string cmd = env + "'" + SWELL_BINARY + "'";
   for (const auto& a : args) cmd += " '" + a + "'";
   cmd += " >'" + (dir / "out.txt").string() + "' 2>'" + (dir / "err.txt").string() + "'";
   const int status = std::system(cmd.c_str());
@@ -117,6 +119,47 @@ TEST(Cli, UnknownKeyAndBadSetAreRejectedByName) {
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("expected section.key=value"));
   EXPECT_FALSE(fs::exists(out));
+}
+
+// A config too large for the machine is refused in one line before anything is allocated (the
+// estimate is engine/src/memory_estimate.cpp). N = 1e9 needs terabytes; no machine running this
+// test has them, and the refusal must come fast (no allocation, no file).
+TEST(Cli, ConfigNeedingMoreMemoryThanAvailableIsRefused) {
+  const std::string cfg = write_config("tiny.toml", kTiny);
+  const std::string out = (scratch() / "huge.h5").string();
+  fs::remove(out);
+  const auto start = std::chrono::steady_clock::now();
+  Outcome r = run_swell({"run", cfg, "-o", out, "--set", "system.n_per_side=1000", "--set", "system.box_length=2.5"});
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(20));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("swell: config: system.n_per_side = 1000 (N = 1e+09 particles) needs about"));
+  EXPECT_THAT(r.err, HasSubstr("TiB of memory, more than the"));
+  EXPECT_THAT(r.err, HasSubstr("available (MemAvailable)"));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  // n_per_side = 2000 (N = 8e9) is beyond what 32-bit particle ids can number: the range check
+  // refuses it, also with exit code 2, before the memory check is reached.
+  r = run_swell({"run", cfg, "-o", out, "--set", "system.n_per_side=2000", "--set", "system.box_length=5"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("system.n_per_side = 2000 is out of range"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+// SWELL_MEMORY_LIMIT replaces the machine's figure: a limit below the process's own size refuses
+// even the smallest run; a generous one lets it through.
+TEST(Cli, MemoryLimitOverrideIsHonoured) {
+  const std::string cfg = write_config("tiny.toml", kTiny);
+  const std::string out = (scratch() / "limited.h5").string();
+  fs::remove(out);
+  Outcome r = run_swell({"run", cfg, "-o", out, "--quiet"}, "SWELL_MEMORY_LIMIT=1M ");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("more than the 1 MiB SWELL_MEMORY_LIMIT"));
+  EXPECT_FALSE(fs::exists(out));
+  r = run_swell({"run", cfg, "-o", out, "--quiet"}, "SWELL_MEMORY_LIMIT=lots ");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("SWELL_MEMORY_LIMIT = 'lots': expected a number of bytes"));
+  r = run_swell({"run", cfg, "-o", out, "--quiet"}, "SWELL_MEMORY_LIMIT=64G ");
+  EXPECT_EQ(r.code, 0) << r.err;
 }
 
 TEST(Cli, MissingConfigFileIsReported) {

@@ -32,9 +32,10 @@ struct Outcome {
   std::string out, err;
 };
 
-Outcome sweep(const std::string& file, const std::string& out_dir, const std::string& extra = "") {
+Outcome sweep(const std::string& file, const std::string& out_dir, const std::string& extra = "",
+              const std::string& env = "") {
   const fs::path dir = scratch();
-  const std::string cmd = std::string("'") + SWELL_BINARY + "' sweep '" + file + "' -j 2 -o '" + out_dir + "' " + extra +
+  const std::string cmd = env + "'" + SWELL_BINARY + "' sweep '" + file + "' -j 2 -o '" + out_dir + "' " + extra +
                           " >'" + (dir / "o.txt").string() + "' 2>'" + (dir / "e.txt").string() + "'";
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_all(dir / "o.txt"), read_all(dir / "e.txt")};
@@ -106,6 +107,28 @@ TEST(Sweep, BadCaseIsRefusedBeforeAnythingRuns) {
   r = sweep((dir / "bad.toml").string(), out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("unknown key 'value'"));
+}
+
+// Memory is checked per case and for the cases that run at once (-j 2 here), before any starts.
+TEST(Sweep, CasesThatDoNotFitInMemoryAreRefusedBeforeAnythingRuns) {
+  const fs::path dir = scratch() / "sweep_memory";
+  fs::create_directories(dir);
+  write(dir / "tiny.toml", kTiny);
+  write(dir / "huge.toml", "base = \"tiny.toml\"\nparameter = \"system.n_per_side\"\nvalues = [3, 1000]\n"
+                           "set = [\"system.box_length=2.5\"]\n");
+  const fs::path out = dir / "out";
+  Outcome r = sweep((dir / "huge.toml").string(), out.string());
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("case 'system.n_per_side_1000': config: system.n_per_side = 1000"));
+  EXPECT_THAT(r.err, HasSubstr("of memory, more than the"));
+  EXPECT_FALSE(fs::exists(out / "system.n_per_side_3.h5"));
+  // Each tiny case needs a little over 64 MiB by the estimate; two at once do not fit in 100 MiB.
+  write(dir / "pair.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.1, 0.2]\n");
+  r = sweep((dir / "pair.toml").string(), out.string(), "", "SWELL_MEMORY_LIMIT=100M ");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("2 cases at once (-j 2) needs about"));
+  EXPECT_THAT(r.err, HasSubstr("more than the 100 MiB SWELL_MEMORY_LIMIT"));
+  EXPECT_FALSE(fs::exists(out / "sliding.mu_0.1.h5"));
 }
 
 TEST(Sweep, ShippedSweepFilesAreValid) {

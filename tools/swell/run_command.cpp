@@ -10,6 +10,7 @@
 
 #include "swell/engine/config.hpp"
 #include "swell/engine/hdf5_file.hpp"
+#include "swell/engine/memory_estimate.hpp"
 #include "swell/engine/run_output.hpp"
 #include "swell/engine/runner.hpp"
 #include "swell/engine/simulation.hpp"
@@ -49,6 +50,7 @@ int run_command(const RunArgs& args) {
   try {
     source = read_text_file(args.config);
     config = parse_config(source, args.overrides, args.config);
+    check_memory(config);  // before anything large is allocated
     kernel = parse_kernel_kind(args.kernel);
     if (std::filesystem::exists(out_path) && !args.force)
       throw ConfigError(fmt::format("output file '{}' exists: choose another with -o or pass --force to overwrite",

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -19,6 +20,7 @@
 
 #include "swell/engine/config.hpp"
 #include "swell/engine/hdf5_file.hpp"
+#include "swell/engine/memory_estimate.hpp"
 
 extern char** environ;
 
@@ -109,11 +111,13 @@ SweepPlan read_sweep(const std::string& path, const std::vector<std::string>& ex
     c.overrides.insert(c.overrides.end(), extra.begin(), extra.end());
     plan.cases.push_back(c);
   }
-  // Every case must be a valid run before any starts.
+  // Every case must be a valid run, that fits in memory on its own, before any starts.
   const std::string base_text = read_text_file(plan.base_config);
-  for (const auto& c : plan.cases) {
+  for (auto& c : plan.cases) {
     try {
-      parse_config(base_text, c.overrides, plan.base_config);
+      const Config config = parse_config(base_text, c.overrides, plan.base_config);
+      check_memory(config);
+      c.estimated_bytes = estimated_run_bytes(config);
     } catch (const ConfigError& e) {
       throw ConfigError(fmt::format("sweep {} case '{}': {}", path, c.name, e.what()));
     }
@@ -133,7 +137,6 @@ int sweep_command(const SweepArgs& args) {
   fs::create_directories(dir);
   const std::string self = fs::read_symlink("/proc/self/exe").string();
   const int jobs = args.jobs > 0 ? args.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-
   struct Running {
     pid_t pid;
     std::size_t index;
@@ -147,6 +150,21 @@ int sweep_command(const SweepArgs& args) {
     }
     todo.push_back(k);
   }
+  // The cases run `jobs` at a time: the largest `jobs` of them must fit together.
+  try {
+    std::vector<double> sizes;
+    for (const auto k : todo) sizes.push_back(plan.cases[k].estimated_bytes);
+    std::sort(sizes.rbegin(), sizes.rend());
+    double together = 0;
+    for (std::size_t k = 0; k < sizes.size() && k < static_cast<std::size_t>(jobs); ++k) together += sizes[k];
+    if (const auto limit = available_memory())
+      check_memory(together, *limit, fmt::format("sweep {}: {} cases at once (-j {})", args.sweep,
+                                                 std::min<std::size_t>(sizes.size(), jobs), jobs));
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "swell: %s\n", e.what());
+    return 2;
+  }
+
   std::signal(SIGINT, on_sweep_signal);
   std::signal(SIGTERM, on_sweep_signal);
   std::vector<Running> running;

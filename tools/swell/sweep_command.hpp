@@ -12,10 +12,11 @@ struct SweepArgs {
   std::string kernel = "simd";
 };
 
-// One case of a sweep: its name and its --set overrides.
+// One case of a sweep: its name, its --set overrides and its estimated peak memory.
 struct SweepCase {
   std::string name;
   std::vector<std::string> overrides;
+  double estimated_bytes = 0;
 };
 
 struct SweepPlan {

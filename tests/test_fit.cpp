@@ -2,6 +2,7 @@
 // errors for bad data.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -101,7 +102,7 @@ TEST(FitErrors, TooFewPointsNonFiniteAndMismatchedData) {
 }
 
 TEST(GrowthCurve, LoadsGrowthSamplesAboveTheThresholdAndRejectsOtherFiles) {
-  const auto path = (std::filesystem::temp_directory_path() / "swell_fit_curve.h5").string();
+  const auto path = (std::filesystem::temp_directory_path() / ("swell_fit_curve_" + std::to_string(getpid()) + ".h5")).string();
   const swell::Config config = swell::parse_config(
       "", {"system.n_per_side=3", "system.box_length=0.00625", "growth.target_volume_fraction=0.07",
            "output.interval=0.002"});
@@ -119,7 +120,7 @@ TEST(GrowthCurve, LoadsGrowthSamplesAboveTheThresholdAndRejectsOtherFiles) {
   EXPECT_EQ(strict.threshold, 0.5 * strict.final_pressure);
   std::filesystem::remove(path);
 
-  const auto junk = (std::filesystem::temp_directory_path() / "swell_fit_junk.h5").string();
+  const auto junk = (std::filesystem::temp_directory_path() / ("swell_fit_junk_" + std::to_string(getpid()) + ".h5")).string();
   std::ofstream(junk) << "not hdf5";
   EXPECT_THAT([&] { swell::fit::load_growth_curve(junk); },
               ::testing::ThrowsMessage<FitError>(HasSubstr("swell_fit_junk.h5")));

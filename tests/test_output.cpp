@@ -2,6 +2,7 @@
 // valid file after a numerical failure.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -26,8 +27,12 @@ namespace {
 const std::vector<std::string> kTiny = {"system.n_per_side=3", "system.box_length=0.00625",
                                         "growth.target_volume_fraction=0.07", "output.interval=0.002"};
 
+// The process id keeps concurrent test runs (other build directories, other worktrees on the
+// same machine) from writing the same file: a shared name made StateFile tests fail at random.
 std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("swell_test_" + name + ".h5")).string();
+  return (std::filesystem::temp_directory_path() /
+          ("swell_test_" + name + "_" + std::to_string(getpid()) + ".h5"))
+      .string();
 }
 
 struct Recorded {

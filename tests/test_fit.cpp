@@ -123,6 +123,6 @@ TEST(GrowthCurve, LoadsGrowthSamplesAboveTheThresholdAndRejectsOtherFiles) {
   const auto junk = (std::filesystem::temp_directory_path() / ("swell_fit_junk_" + std::to_string(getpid()) + ".h5")).string();
   std::ofstream(junk) << "not hdf5";
   EXPECT_THAT([&] { swell::fit::load_growth_curve(junk); },
-              ::testing::ThrowsMessage<FitError>(HasSubstr("swell_fit_junk.h5")));
+              ::testing::ThrowsMessage<FitError>(HasSubstr(junk)));
   std::filesystem::remove(junk);
 }

@@ -48,7 +48,7 @@ if(SWELL_FUZZ)
     message(FATAL_ERROR "SWELL_FUZZ=ON needs clang (libFuzzer), but the C++ compiler is "
       "${CMAKE_CXX_COMPILER_ID} (${CMAKE_CXX_COMPILER}). Use a fresh build directory: "
       "cmake -S . -B build-fuzz -DSWELL_FUZZ=ON -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ "
-      "(Debian packages: bash tools/setup.sh --extras)")
+      "(Debian packages: bash tools/setup.sh --fuzz)")
   endif()
   # Every library is instrumented for coverage; only the fuzz targets link libFuzzer's main.
   target_compile_options(swell_arch INTERFACE ${SWELL_SANITIZER_FLAGS} -fsanitize=fuzzer-no-link)

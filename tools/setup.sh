@@ -11,9 +11,13 @@ packages=(
   libtomlplusplus-dev libcli11-dev libfmt-dev
   python3-numpy python3-h5py python3-matplotlib
 )
-# Optional extras (peer benchmarks, fuzzing with clang): `tools/setup.sh --extras`.
+# Optional extras: `--fuzz` clang for the libFuzzer targets (libFuzzer and sanitizer runtimes,
+# OpenMP for clang); `--extras` that and LAMMPS for the peer benchmarks.
+fuzz_packages=(clang libclang-rt-14-dev libomp-dev)
 if [[ "${1:-}" == "--extras" ]]; then
-  packages+=(lammps clang libclang-rt-14-dev libomp-dev)  # clang: libFuzzer, sanitizers, OpenMP
+  packages+=(lammps "${fuzz_packages[@]}")
+elif [[ "${1:-}" == "--fuzz" ]]; then
+  packages+=("${fuzz_packages[@]}")
 fi
 
 missing=()

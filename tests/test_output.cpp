@@ -27,9 +27,11 @@ namespace {
 const std::vector<std::string> kTiny = {"system.n_per_side=3", "system.box_length=0.00625",
                                         "growth.target_volume_fraction=0.07", "output.interval=0.002"};
 
+// The process id keeps concurrent test runs (other build directories, other worktrees on the
+// same machine) from writing the same file: a shared name made StateFile tests fail at random.
 std::string temp_path(const std::string& name) {
-  // The process id keeps parallel test runs (other build trees, other labels) apart.
-  return (std::filesystem::temp_directory_path() / ("swell_test_" + std::to_string(::getpid()) + "_" + name + ".h5"))
+  return (std::filesystem::temp_directory_path() /
+          ("swell_test_" + name + "_" + std::to_string(getpid()) + ".h5"))
       .string();
 }
 

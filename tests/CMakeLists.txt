@@ -30,7 +30,7 @@ target_link_libraries(test_fit PRIVATE swell_fit)
 swell_test(test_sweep unit test_sweep.cpp)
 add_subdirectory(fuzz)
 swell_test(test_fuzz_regressions unit test_fuzz_regressions.cpp)
-target_link_libraries(test_fuzz_regressions PRIVATE swell_fuzz_config_input)
+target_link_libraries(test_fuzz_regressions PRIVATE swell_fuzz_config_input swell_fuzz_checkpoint_input)
 add_test(NAME PlotSweep.WritesNonEmptyFigures
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_sweep_test.sh $<TARGET_FILE:swell> $<TARGET_FILE:swell-fit>
           ${PROJECT_SOURCE_DIR}/tools/plot_sweep.py)

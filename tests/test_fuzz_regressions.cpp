@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "checkpoint_input.hpp"
 #include "config_input.hpp"
 
 namespace fs = std::filesystem;
@@ -41,6 +42,23 @@ int replay(const std::vector<std::string>& dirs, Problem problem) {
 TEST(FuzzRegressions, ConfigInputsAreHandled) {
   const int n = replay({"corpus/config", "regressions/config"}, swell::fuzz::config_input_problem);
   EXPECT_GE(n, 5) << "the seed corpus tests/fuzz/corpus/config is missing";
+}
+
+TEST(FuzzRegressions, CheckpointInputsAreHandled) {
+  const int n = replay({"corpus/checkpoint", "regressions/checkpoint"}, swell::fuzz::checkpoint_input_problem);
+  EXPECT_GE(n, 1) << "the seed corpus tests/fuzz/corpus/checkpoint is missing";
+}
+
+// The checkpoint entry point accepts a real checkpoint and refuses a damaged one without a
+// finding; both outcomes are what the replay above relies on.
+TEST(FuzzRegressions, CheckpointInputRefusesDamageQuietly) {
+  const fs::path seed = fs::path(SWELL_SOURCE_DIR) / "tests/fuzz/corpus/checkpoint/tiny.checkpoint.h5";
+  ASSERT_TRUE(fs::exists(seed));
+  auto data = bytes_of(seed);
+  EXPECT_EQ(swell::fuzz::checkpoint_input_problem(data.data(), data.size()), "");
+  data.resize(data.size() / 2);
+  EXPECT_EQ(swell::fuzz::checkpoint_input_problem(data.data(), data.size()), "");
+  EXPECT_EQ(swell::fuzz::checkpoint_input_problem(nullptr, 0), "");
 }
 
 // The entry point itself must be able to fail: the split of the input bytes is what the

@@ -17,6 +17,9 @@ fuzz=0
 # Halt on the first report (the build already uses -fno-sanitize-recover); stack traces for UBSan.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
+# libhdf5 keeps blocks after failing to open a damaged file (the corruption tests do that on
+# purpose); only leaks whose stack is in libhdf5 are suppressed (tests/lsan.supp).
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$root/tests/lsan.supp:print_suppressions=0}"
 
 start=$SECONDS
 if [[ $fuzz -eq 1 ]]; then bash "$root/tools/setup.sh" --fuzz; else bash "$root/tools/setup.sh"; fi

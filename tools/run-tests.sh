@@ -11,11 +11,10 @@ bash "$root/tools/build.sh"
 labels="${SWELL_TEST_LABELS:-unit|physics}"
 ctest --test-dir "$root/build" -L "$labels" -j"$(nproc)" --output-on-failure --timeout 1800
 if [[ -n "${CI:-}" && "${SWELL_CI_SANITIZE:-1}" != 0 ]]; then
-  # The subset: the unit tests (the physics label repeats the same code paths over many more
-  # steps, 15 min and more under ASan here) except the two end-to-end scripts (python
-  # pipelines) and the two longest trajectory comparisons, plus the fuzzers' short runs, which
-  # exercise the config parser and the checkpoint reader under ASan and UBSan too.
-  SWELL_SANITIZE_LABELS='unit' \
-  SWELL_SANITIZE_EXCLUDE="${SWELL_SANITIZE_EXCLUDE:-SimdKernel.DensePackingTrajectoryFollowsTheReference|Threads.OneAndTwoThreadsGiveBitwiseIdenticalRuns|PlotSweep|Reproduce}" \
+  # The subset: the unit and physics tests except the two longest trajectory comparisons (10^4
+  # dense steps each, over 16 min under ASan; the same code runs in the other tests), plus the
+  # fuzzers' short runs (docs/robustness.md, "Sanitizers", has the timing).
+  SWELL_SANITIZE_LABELS='unit|physics' \
+  SWELL_SANITIZE_EXCLUDE="${SWELL_SANITIZE_EXCLUDE:-SimdKernel.DensePackingTrajectoryFollowsTheReference|Threads.OneAndTwoThreadsGiveBitwiseIdenticalRuns}" \
     bash "$root/tools/run-sanitized-tests.sh" --fuzz
 fi

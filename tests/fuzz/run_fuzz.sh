@@ -10,7 +10,7 @@ set -uo pipefail
 target="$1" work="$2" runs="$3" seconds="$4" max_len="$5" dict="$6"
 shift 6
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$here/lsan.supp:print_suppressions=0}"
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$here/../lsan.supp:print_suppressions=0}"
 mkdir -p "$work/corpus" "$work/artifacts"
 rm -f "$work"/artifacts/*
 seeds=()

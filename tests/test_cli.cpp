@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "swell/engine/hdf5_file.hpp"
+#include "swell_process.hpp"
 
 extern char** environ;
 using ::testing::HasSubstr;
@@ -25,31 +26,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Outcome {
-  int code;
-  std::string out, err;
-};
+using swell::testing::Outcome;
+using swell::testing::read_all;
 
-fs::path scratch() {
-  fs::path dir = fs::temp_directory_path() / ("swell_cli_" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path scratch() { return swell::testing::scratch_dir("swell_cli"); }
 
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-// Runs swell with arguments (and `env`, e.g. "VAR=value ", before the command); returns exit code
-// and both streams.
 Outcome run_swell(const std::vector<std::string>& args, const std::string& env = "") {
-  const fs::path dir = scratch();
-  std::string cmd = env + "'" + SWELL_BINARY + "'";
-  for (const auto& a : args) cmd += " '" + a + "'";
-  cmd += " >'" + (dir / "out.txt").string() + "' 2>'" + (dir / "err.txt").string() + "'";
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_all(dir / "out.txt"), read_all(dir / "err.txt")};
+  return swell::testing::run_swell_in(scratch(), args, env);
 }
 
 std::string write_config(const std::string& name, const std::string& text) {

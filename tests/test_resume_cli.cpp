@@ -22,6 +22,7 @@
 
 #include "h5_compare.hpp"
 #include "swell/engine/hdf5_file.hpp"
+#include "swell_process.hpp"
 
 extern char** environ;
 using ::testing::HasSubstr;
@@ -30,21 +31,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Outcome {
-  int code;
-  std::string out, err;
-};
+using swell::testing::Outcome;
+using swell::testing::read_all;
 
-fs::path scratch() {
-  fs::path dir = fs::temp_directory_path() / ("swell_resume_" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  return dir;
-}
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+fs::path scratch() { return swell::testing::scratch_dir("swell_resume"); }
 
 std::string fresh(const std::string& name) {
   const fs::path p = scratch() / name;
@@ -52,14 +42,7 @@ std::string fresh(const std::string& name) {
   return p.string();
 }
 
-Outcome run_swell(const std::vector<std::string>& args) {
-  const fs::path dir = scratch();
-  std::string cmd = std::string("'") + SWELL_BINARY + "'";
-  for (const auto& a : args) cmd += " '" + a + "'";
-  cmd += " >'" + (dir / "out.txt").string() + "' 2>'" + (dir / "err.txt").string() + "'";
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_all(dir / "out.txt"), read_all(dir / "err.txt")};
-}
+Outcome run_swell(const std::vector<std::string>& args) { return swell::testing::run_swell_in(scratch(), args); }
 
 pid_t spawn_swell(const std::vector<std::string>& args) {
   std::vector<std::string> all = {SWELL_BINARY};

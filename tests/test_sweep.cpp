@@ -8,37 +8,25 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "swell/engine/hdf5_file.hpp"
+#include "swell_process.hpp"
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch() {
-  fs::path dir = fs::temp_directory_path() / ("swell_sweep_" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  return dir;
-}
+using swell::testing::Outcome;
 
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+fs::path scratch() { return swell::testing::scratch_dir("swell_sweep"); }
 
-struct Outcome {
-  int code;
-  std::string out, err;
-};
-
-Outcome sweep(const std::string& file, const std::string& out_dir, const std::string& extra = "",
+Outcome sweep(const std::string& file, const std::string& out_dir, const std::vector<std::string>& extra = {},
               const std::string& env = "") {
-  const fs::path dir = scratch();
-  const std::string cmd = env + "'" + SWELL_BINARY + "' sweep '" + file + "' -j 2 -o '" + out_dir + "' " + extra +
-                          " >'" + (dir / "o.txt").string() + "' 2>'" + (dir / "e.txt").string() + "'";
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_all(dir / "o.txt"), read_all(dir / "e.txt")};
+  std::vector<std::string> args = {"sweep", file, "-j", "2", "-o", out_dir};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return swell::testing::run_swell_in(scratch(), args, env);
 }
 
 std::string status_of(const fs::path& file) {
@@ -124,7 +112,7 @@ TEST(Sweep, CasesThatDoNotFitInMemoryAreRefusedBeforeAnythingRuns) {
   EXPECT_FALSE(fs::exists(out / "system.n_per_side_3.h5"));
   // Each tiny case needs a little over 64 MiB by the estimate; two at once do not fit in 100 MiB.
   write(dir / "pair.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.1, 0.2]\n");
-  r = sweep((dir / "pair.toml").string(), out.string(), "", "SWELL_MEMORY_LIMIT=100M ");
+  r = sweep((dir / "pair.toml").string(), out.string(), {}, "SWELL_MEMORY_LIMIT=100M ");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr("2 cases at once (-j 2) needs about"));
   EXPECT_THAT(r.err, HasSubstr("more than the 100 MiB SWELL_MEMORY_LIMIT"));
@@ -136,7 +124,7 @@ TEST(Sweep, ShippedSweepFilesAreValid) {
   // extra override then refuses them before anything runs).
   for (const char* file : {"sweep_friction.toml", "sweep_rolling.toml"}) {
     const Outcome r = sweep((fs::path(SWELL_SOURCE_DIR) / "examples" / file).string(), (scratch() / "never").string(),
-                            "--set growth.rate=-1");
+                            {"--set", "growth.rate=-1"});
     EXPECT_EQ(r.code, 2) << file;
     EXPECT_THAT(r.err, HasSubstr("growth.rate = -1 is out of range")) << file;
   }

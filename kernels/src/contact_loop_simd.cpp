@@ -2,6 +2,7 @@
 
 #include <xsimd/xsimd.hpp>
 
+#include <array>
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -25,7 +26,6 @@ template <>
 struct Traits<double> {
   static constexpr std::size_t width = 1;
   static double load(const double* p) { return *p; }
-  static double gather(const double* base, const std::int32_t* index) { return base[*index]; }
   static void store(double* p, double v) { *p = v; }
   static Positions<double> positions(const ParticleView& p, const std::int32_t* index) {
     const auto k = static_cast<std::size_t>(*index);
@@ -150,6 +150,14 @@ inline std::uint64_t spread_to_bytes(std::uint64_t bits) {
 // Pair indices whose law is run later in full batches (see block()).
 using Deferred = std::vector<std::int32_t>;
 
+// The history rows and the per-pair results a pair owns, as arrays of fields.
+std::array<double*, 10> history_fields(const HistoryView& h) {
+  return {h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x, h.roll_y, h.roll_z, h.twist_x, h.twist_y, h.twist_z};
+}
+std::array<double*, 10> force_fields(const PairResultView& r) {  // all results but overlap and flags
+  return {r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy, r.tjz, r.normal_force};
+}
+
 // One block of width(T) pairs starting at k. With `deferred`, a batch in which only a few pairs
 // touch (the common case while the packing is loose: many candidates, few contacts) gets its
 // overlaps and the N8 reset of the pairs apart, and its touching pairs are appended to
@@ -177,12 +185,9 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
     // Deferring costs a copy in and out per pair, about a sixth of a batch (bench_kernels).
     if (bits == 0 || (deferred && __builtin_popcountll(bits) < static_cast<int>(W / 2))) {
       Tr::store(out.overlap + k, overlap);
-      for (double* a : {out.fx, out.fy, out.fz, out.tix, out.tiy, out.tiz, out.tjx, out.tjy, out.tjz,
-                        out.normal_force})
-        Tr::store(a + k, T(0.0));
+      for (double* a : force_fields(out)) Tr::store(a + k, T(0.0));
       std::memset(out.flags + k, 0, W);
-      for (double* a : {h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x, h.roll_y, h.roll_z, h.twist_x,
-                        h.twist_y, h.twist_z})
+      for (double* a : history_fields(h))
         Tr::store(a + k, bits == 0 ? T(0.0) : lanes::select(touching, Tr::load(a + k), T(0.0)));
       for (std::uint64_t b = bits; b; b &= b - 1)
         deferred->push_back(static_cast<std::int32_t>(k + static_cast<std::size_t>(__builtin_ctzll(b))));
@@ -224,14 +229,11 @@ template <class T>
 void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
                   const Deferred& list, double box_length, const ContactParams& params, double dt) {
   constexpr std::size_t W = Traits<T>::width;
-  double* const history[10] = {h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x,
-                               h.roll_y,      h.roll_z,  h.twist_x, h.twist_y, h.twist_z};
-  double* const results[11] = {out.fx,  out.fy,  out.fz,  out.tix,          out.tiy,    out.tiz,
-                               out.tjx, out.tjy, out.tjz, out.normal_force, out.overlap};
+  const std::array<double*, 10> history = history_fields(h), forces = force_fields(out);
   std::size_t d = 0;
   for (; d + W <= list.size(); d += W) {
     alignas(64) std::int32_t si[W], sj[W];
-    alignas(64) double sh[10][W], so[11][W];
+    alignas(64) double sh[10][W], so[10][W], s_overlap[W];
     alignas(64) std::uint8_t sf[W];
     for (std::size_t l = 0; l < W; ++l) {
       const auto q = static_cast<std::size_t>(list[d + l]);
@@ -240,13 +242,13 @@ void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryVie
     }
     const PairView staged_pairs{si, sj};
     const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
-    const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],  so[5],
-                                        so[6], so[7], so[8], so[9], so[10], sf};
+    const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
+                                        so[6], so[7], so[8], so[9], s_overlap, sf};
     block<T>(p, staged_pairs, staged_history, staged_results, 0, box_length, params, dt, nullptr);
     for (std::size_t l = 0; l < W; ++l) {
       const auto q = static_cast<std::size_t>(list[d + l]);
-      for (std::size_t f = 0; f < 10; ++f) history[f][q] = sh[f][l];
-      for (std::size_t f = 0; f < 11; ++f) results[f][q] = so[f][l];
+      for (std::size_t f = 0; f < 10; ++f) history[f][q] = sh[f][l], forces[f][q] = so[f][l];
+      out.overlap[q] = s_overlap[l];
       out.flags[q] = sf[l];
     }
   }

@@ -39,3 +39,5 @@ add_test(NAME Reproduce.TinyStudyEndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DI
 set_tests_properties(Reproduce.TinyStudyEndToEnd PROPERTIES LABELS unit TIMEOUT 600)
 swell_test(test_checkpoint unit test_checkpoint.cpp)
 swell_test(test_resume_cli unit test_resume_cli.cpp)
+add_test(NAME Reproduce.FullStudy COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_full_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(Reproduce.FullStudy PROPERTIES LABELS long TIMEOUT 7200)

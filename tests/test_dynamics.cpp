@@ -460,4 +460,25 @@ TEST(Safety, OverlapBeyondTheLimitThrowsNamingTheParticles) {
   }
 }
 
+TEST(Safety, OverlapBeyondTheLimitIsFoundWhereverThePairIsInTheList) {
+  // The limit test first reduces all overlaps to their maximum (eight lanes, then a tail):
+  // each particle in turn is pushed into its +x, +y or +z neighbour, so the offending pair is
+  // each of the lattice's 81 pairs in turn and takes every position in the pair list.
+  std::size_t pairs = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (std::size_t k = 0; k < 27; ++k) {
+      swell::Simulation sim = lattice_at_rest();
+      auto& p = sim.mutable_particles();
+      const double s = sim.lattice_spacing(), a = 0.49 * s;  // every bond within the skin, none touching
+      for (std::size_t q = 0; q < p.size(); ++q) p.set_radius(q, a, sim.config().system.density);
+      (axis == 0 ? p.x : axis == 1 ? p.y : p.z)[k] += s - 2 * a + 1.2 * a;
+      EXPECT_THROW(sim.refresh(), swell::NumericalError) << "particle " << k << ", axis " << axis;
+      pairs = sim.pairs().size();
+    }
+  }
+  // One pair per lattice bond but the pushed particle's bond behind it, which left the skin:
+  // every position of the list was the offending pair's in some case.
+  EXPECT_EQ(pairs, 80u);
+}
+
 }  // namespace

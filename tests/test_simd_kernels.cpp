@@ -240,8 +240,12 @@ TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
   const Config c = parse_config("", {"system.n_per_side=6", "system.box_length=0.0125", "growth.rate=0.5",
                                      "growth.target_volume_fraction=0.62", "sliding.mu=0.3"});
   Simulation one(c), two(c);
+  // Split every pair list in two parts (the default splits only from kSplitPairs pairs, more
+  // than this packing has), so that every step runs on two threads.
+  one.set_split_pairs(0);
+  two.set_split_pairs(0);
   one.set_threads(1);
-  two.set_threads(2, 0);  // thread every kernel call, whatever the pair count
+  two.set_threads(2);
   while (!one.finished()) {
     one.step();
     two.step();

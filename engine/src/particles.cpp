@@ -38,9 +38,10 @@ void Particles::set_radius(std::size_t k, double r, double density) {
   inv_inertia[k] = 1.0 / (0.4 * mass[k] * r * r);
 }
 
-void Particles::resync_inverses() {
-  const std::size_t n = size();
-  for (std::size_t k = 0; k < n; ++k) {
+void Particles::resync_inverses() { resync_inverses(0, size()); }
+
+void Particles::resync_inverses(std::size_t begin, std::size_t end) {
+  for (std::size_t k = begin; k < end; ++k) {
     inv_mass[k] = 1.0 / mass[k];
     inv_inertia[k] = 1.0 / (0.4 * mass[k] * radius[k] * radius[k]);
   }

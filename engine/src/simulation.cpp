@@ -6,7 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <iterator>
 #include <limits>
+#include <utility>
 
 #include "swell/engine/random.hpp"
 #include "swell/engine/stability.hpp"
@@ -173,6 +176,16 @@ struct Kinematics {
         inv_mass(p.inv_mass.data()), inv_inertia(p.inv_inertia.data()) {}
 };
 
+// Where a part of the pairs adds its forces and torques: F and q themselves, or a scratch set.
+struct ForceSums {
+  double* __restrict fx;
+  double* __restrict fy;
+  double* __restrict fz;
+  double* __restrict tx;
+  double* __restrict ty;
+  double* __restrict tz;
+};
+
 // B1, B2: the background damping of particle i starts its force and torque sums.
 inline void background_damping(const Kinematics& k, std::size_t i, double vx, double vy, double vz, double wx,
                                double wy, double wz, double r, double gamma_b, double gamma_br) {
@@ -197,14 +210,14 @@ struct FirstHalf {
   double min_radius = 0.0;    // for the overlap check
 };
 template <bool Grow>
-FirstHalf kick_drift_grow(Kinematics k, std::size_t n, double half, double dt, double factor, double density,
-                          double gamma_b, double gamma_br) {
+FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, double half, double dt, double factor,
+                          double density, double gamma_b, double gamma_br) {
   constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
   double max_speed_sq = 0.0, min_radius = std::numeric_limits<double>::infinity();
 #pragma omp simd reduction(max : max_speed_sq) reduction(min : min_radius)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     const double vx = k.vx[i] + k.fx[i] * k.inv_mass[i] * half;
     const double vy = k.vy[i] + k.fy[i] * k.inv_mass[i] * half;
     const double vz = k.vz[i] + k.fz[i] * k.inv_mass[i] * half;
@@ -231,11 +244,11 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t n, double half, double dt, d
   return {max_speed_sq, min_radius};
 }
 
-// I1 second half kick. Returns a sum that is finite iff every velocity is.
-double second_kick(Kinematics k, std::size_t n, double half) {
+// I1 second half kick of particles [begin, end). Returns a sum that is finite iff every velocity is.
+double second_kick(Kinematics k, std::size_t begin, std::size_t end, double half) {
   double check = 0.0;
 #pragma omp simd reduction(+ : check)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     k.vx[i] += k.fx[i] * k.inv_mass[i] * half;
     k.vy[i] += k.fy[i] * k.inv_mass[i] * half;
     k.vz[i] += k.fz[i] * k.inv_mass[i] * half;
@@ -245,6 +258,46 @@ double second_kick(Kinematics k, std::size_t n, double half) {
     check += k.vx[i] + k.vy[i] + k.vz[i] + k.wx[i] + k.wy[i] + k.wz[i];
   }
   return check;
+}
+
+// The sums of the second part of the pairs, added to the first part's in F and q (and reset to
+// zero for the next step), fused with the second half kick when `half` is given.
+double add_part_sums(Kinematics k, const ForceSums& s, std::size_t begin, std::size_t end, double half) {
+  double check = 0.0;
+#pragma omp simd reduction(+ : check)
+  for (std::size_t i = begin; i < end; ++i) {
+    k.fx[i] += s.fx[i], k.fy[i] += s.fy[i], k.fz[i] += s.fz[i];
+    k.tx[i] += s.tx[i], k.ty[i] += s.ty[i], k.tz[i] += s.tz[i];
+    s.fx[i] = 0.0, s.fy[i] = 0.0, s.fz[i] = 0.0, s.tx[i] = 0.0, s.ty[i] = 0.0, s.tz[i] = 0.0;
+    k.vx[i] += k.fx[i] * k.inv_mass[i] * half;
+    k.vy[i] += k.fy[i] * k.inv_mass[i] * half;
+    k.vz[i] += k.fz[i] * k.inv_mass[i] * half;
+    k.wx[i] += k.tx[i] * k.inv_inertia[i] * half;
+    k.wy[i] += k.ty[i] * k.inv_inertia[i] * half;
+    k.wz[i] += k.tz[i] * k.inv_inertia[i] * half;
+    check += k.vx[i] + k.vy[i] + k.vz[i] + k.wx[i] + k.wy[i] + k.wz[i];
+  }
+  return check;
+}
+
+// Thread t's share of n particles: boundaries at multiples of 8, so vector loops see whole blocks.
+std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
+  const std::size_t blocks = (n + 7) / 8, tt = static_cast<std::size_t>(t), tn = static_cast<std::size_t>(threads);
+  return {std::min(n, 8 * (blocks * tt / tn)), std::min(n, 8 * (blocks * (tt + 1) / tn))};
+}
+
+// Largest overlap of pairs [begin, end): eight running maxima the compiler keeps in one register
+// (a `reduction(max)` of std::max compiled to masked gathers, a tenth of a loose step). A NaN is
+// kept, so that it fails the limit test and reaches the per-pair check.
+double largest_overlap(const double* __restrict overlap, std::size_t begin, std::size_t end) {
+  double lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::size_t q = begin;
+  for (; q + 8 <= end; q += 8)
+    for (std::size_t l = 0; l < 8; ++l) lane[l] = !(overlap[q + l] <= lane[l]) ? overlap[q + l] : lane[l];
+  for (; q < end; ++q) lane[0] = !(overlap[q] <= lane[0]) ? overlap[q] : lane[0];
+  double largest = 0.0;
+  for (double v : lane) largest = !(v <= largest) ? v : largest;
+  return largest;
 }
 }  // namespace
 
@@ -258,51 +311,45 @@ void Simulation::compute_forces(double dt) {
   add_contact_forces(dt);
 }
 
-void Simulation::add_contact_forces(double dt) {
-  Particles& p = particles_;
+std::size_t Simulation::part_boundary() const {
   const std::size_t m = pairs_.size();
-  if (m == 0) return;
-  kernels::ParticleView particles = p.view();
+  return m < split_pairs_ ? m : std::min(m, 8 * ((m + 15) / 16));  // half, at a batch boundary
+}
+
+void Simulation::prepare_parts() {
+  const std::size_t m = pairs_.size(), n = particles_.size();
+  for (auto& list : touching_)
+    if (list.size() < m) list.resize(m);
+  if (part_boundary() < m && part_sums_.size() != 6 * n) part_sums_.assign(6 * n, 0.0);
+  if (kernel_ != KernelKind::Reference && m > n) packed_.resize(kernels::kPackedStride * n);
+}
+
+kernels::ParticleView Simulation::kernel_view() const {
+  kernels::ParticleView view = particles_.view();
   // The packed copy costs about as much per particle as it saves per pair (bench_kernels
   // BM_PackParticles, bench_step): it pays once there are more candidate pairs than particles.
-  if (kernel_ != KernelKind::Reference && m > p.size()) {
-    packed_.resize(kernels::kPackedStride * p.size());
-    kernels::pack_particles(particles, p.size(), packed_.data());
-    particles.packed = packed_.data();
-  }
+  if (kernel_ != KernelKind::Reference && pairs_.size() > particles_.size()) view.packed = packed_.data();
+  return view;
+}
+
+double Simulation::contact_part(double dt, int part, const kernels::ParticleView& particles) {
+  Particles& p = particles_;
+  const std::size_t m = pairs_.size(), boundary = part_boundary();
+  const std::size_t begin = part == 0 ? 0 : boundary, end = part == 0 ? boundary : m;
+  if (begin == end) return 0.0;
   const kernels::PairView pairs = pairs_.view();
   const kernels::HistoryView history = history_.view();
   const kernels::PairResultView results = results_.view();
   const double box = config_.system.box_length;
-  const KernelKind kind = kernel_;
-  auto contacts = [&](std::size_t begin, std::size_t end) {
-    if (kind == KernelKind::Reference) {
-      kernels::reference::contact_loop(particles, pairs, history, results, begin, end, box, config_.contact, dt);
-    } else {
-      const kernels::SimdArch arch = kind == KernelKind::SimdAvx2     ? kernels::SimdArch::Avx2
-                                     : kind == KernelKind::SimdAvx512 ? kernels::SimdArch::Avx512
-                                                                      : kernels::SimdArch::Best;
-      kernels::contact_loop_simd(arch, particles, pairs, history, results, begin, end, box, config_.contact, dt);
-    }
-  };
-  // Threads split the pairs into contiguous chunks whose boundaries are multiples of 8 (the
-  // widest batch), so every pair is computed in the same batch and lane whatever the thread
-  // count: the per-pair results, and so the ordered sum below, are bitwise the same.
-  const int threads = m >= parallel_pairs_ ? threads_ : 1;
-  if (threads > 1) {
-#pragma omp parallel num_threads(threads)
-    {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const auto count = static_cast<std::size_t>(omp_get_num_threads());
-      const std::size_t blocks = (m + 7) / 8;
-      const std::size_t begin = std::min(m, 8 * (blocks * t / count));
-      const std::size_t end = std::min(m, 8 * (blocks * (t + 1) / count));
-      contacts(begin, end);
-    }
+  if (kernel_ == KernelKind::Reference) {
+    kernels::reference::contact_loop(particles, pairs, history, results, begin, end, box, config_.contact, dt);
   } else {
-    contacts(0, m);
+    const kernels::SimdArch arch = kernel_ == KernelKind::SimdAvx2     ? kernels::SimdArch::Avx2
+                                   : kernel_ == KernelKind::SimdAvx512 ? kernels::SimdArch::Avx512
+                                                                       : kernels::SimdArch::Best;
+    kernels::contact_loop_simd(arch, particles, pairs, history, results, begin, end, box, config_.contact, dt);
   }
-  check_overlaps();
+  const double largest = largest_overlap(results.overlap, begin, end);
   // Add the per-pair results in pair order: the sum does not depend on how pairs were computed.
   // Pairs are sorted by (id_i, id_j): a run of pairs shares its first particle, whose sums are
   // kept in registers for the run (a fixed order, as the per-pair results are). Pairs apart
@@ -310,15 +357,17 @@ void Simulation::add_contact_forces(double dt) {
   const auto* __restrict pi = pairs_.first().data();
   const auto* __restrict pj = pairs_.second().data();
   const std::uint8_t* __restrict flags = results.flags;
-  touching_.resize(m);
-  std::int32_t* __restrict list = touching_.data();
+  std::int32_t* __restrict list = touching_[static_cast<std::size_t>(part)].data();
   std::size_t count = 0;
-  for (std::size_t q = 0; q < m; ++q) {  // branch-free: the pair is written, kept if it touches
+  for (std::size_t q = begin; q < end; ++q) {  // branch-free: the pair is written, kept if it touches
     list[count] = static_cast<std::int32_t>(q);
     count += flags[q] & kernels::kTouching;
   }
   const kernels::PairResultView r = results;
-  Kinematics k(p);
+  const std::size_t n = p.size();
+  double* s = part_sums_.data();
+  const ForceSums k = part == 0 ? ForceSums{p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()}
+                                : ForceSums{s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n};
   std::size_t t = 0;
   while (t < count) {
     const auto i = static_cast<std::size_t>(pi[list[t]]);
@@ -334,18 +383,30 @@ void Simulation::add_contact_forces(double dt) {
     k.fx[i] += fx, k.fy[i] += fy, k.fz[i] += fz;
     k.tx[i] += tx, k.ty[i] += ty, k.tz[i] += tz;
   }
+  return largest;
+}
+
+void Simulation::add_contact_forces(double dt) {
+  if (pairs_.size() == 0) return;
+  prepare_parts();
+  const kernels::ParticleView view = kernel_view();
+  if (view.packed) kernels::pack_particles(view, particles_.size(), packed_.data());
+  const double largest = std::max(contact_part(dt, 0, view), contact_part(dt, 1, view));
+  if (!(largest <= config_.safety.max_overlap * smallest_radius_)) check_overlaps();
+  if (part_boundary() < pairs_.size()) {
+    Particles& p = particles_;
+    const std::size_t n = p.size();
+    double* s = part_sums_.data();
+    add_part_sums(Kinematics(p), ForceSums{s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n}, 0, n, 0.0);
+  }
 }
 
 void Simulation::check_overlaps() const {
-  // A pair breaks the limit only if its overlap exceeds limit * (smallest radius): one
-  // reduction over the contiguous overlaps decides whether the per-pair test is needed.
+  // Called when the largest overlap exceeds limit * (smallest radius): only then is the
+  // per-pair test against each pair's own smaller radius needed.
   const std::size_t m = pairs_.size();
   const double limit = config_.safety.max_overlap;
-  const double* __restrict overlap = results_.overlap.data();
-  double largest = 0.0;
-#pragma omp simd reduction(max : largest)
-  for (std::size_t q = 0; q < m; ++q) largest = std::max(largest, overlap[q]);
-  if (largest <= limit * smallest_radius_) return;
+  const double* overlap = results_.overlap.data();
   const Particles& p = particles_;
   for (std::size_t q = 0; q < m; ++q) {
     if (!(results_.flags[q] & kernels::kTouching)) continue;
@@ -398,25 +459,95 @@ void Simulation::step() {
   const double half = 0.5 * dt;
   const double gb = damping_on() ? config_.damping.background : 0.0;
   const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
+  const bool grow = phase_ == Phase::Growth;
   double factor = 1.0;
-  FirstHalf first;
-  if (phase_ == Phase::Growth) {
+  if (grow) {
     // G3: a <- a exp(g_r dt). The last factor is taken from the actual radii, not the tracked
     // nu, so that the final radii give nu_max to round-off rather than to the accumulated error.
     const double nu_max = config_.growth.target_volume_fraction;
     factor = last ? std::cbrt(nu_max / actual_volume_fraction()) : std::exp(config_.growth.rate * dt);
-    first = kick_drift_grow<true>(Kinematics(p), n, half, dt, factor, config_.system.density, gb, gbr);
     min_radius_ *= factor;
     volume_fraction_ = last ? nu_max : volume_fraction_ * factor * factor * factor;
-  } else {
-    first = kick_drift_grow<false>(Kinematics(p), n, half, dt, 1.0, config_.system.density, gb, gbr);
   }
-  if (phase_ == Phase::Growth && steps_ % kResyncInterval == 0) p.resync_inverses();
-  smallest_radius_ = first.min_radius;
-  pairs_.note_step(std::sqrt(first.max_speed_sq) * dt, factor);
-  if (pairs_.stale()) rebuild_pairs();
-  add_contact_forces(dt);
-  const double check = second_kick(Kinematics(p), n, half);
+  const bool resync = grow && steps_ % kResyncInterval == 0;
+  prepare_parts();
+  const bool pack = kernel_view().packed != nullptr;
+  // Threads take whole parts of the pairs (part_boundary): each computes its part and sums it
+  // into its own set (F and q, or part_sums_), then the sets are added per particle. The parts
+  // depend on the pair count only, so results are bitwise the same for any thread count. One
+  // part (a short pair list) runs on one thread: a fork, join and barrier cost about 6 us here.
+  const int threads = part_boundary() < pairs_.size() ? std::min(threads_, kParts) : 1;
+  FirstHalf first_of[kParts];
+  double largest_of[kParts] = {0.0, 0.0}, check_of[kParts] = {0.0, 0.0};
+  const PairList::Bounds bounds = pairs_.bounds();
+  bool stale = false;  // the decisions of thread 0, which all threads make alike
+  std::exception_ptr failure;
+  double smallest = 0.0, travel = 0.0;
+  auto body = [&](int t, int count) {
+    const auto [begin, end] = share(n, t, count);
+    const Kinematics before(p);  // a rebuild re-orders (and so re-allocates) the arrays
+    first_of[t] = grow ? kick_drift_grow<true>(before, begin, end, half, dt, factor, config_.system.density, gb, gbr)
+                       : kick_drift_grow<false>(before, begin, end, half, dt, 1.0, config_.system.density, gb, gbr);
+    if (resync) p.resync_inverses(begin, end);
+    if (pack) kernels::pack_particles(p.view(), begin, end, packed_.data());
+#pragma omp barrier
+    // Every thread combines the same partial results in the same order and so decides alike.
+    double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity();
+    for (int u = 0; u < count; ++u) {
+      max_speed_sq = std::max(max_speed_sq, first_of[u].max_speed_sq);
+      my_smallest = std::min(my_smallest, first_of[u].min_radius);
+    }
+    const double my_travel = std::sqrt(max_speed_sq) * dt;
+    const bool my_stale = bounds.stale_after(my_travel, factor);
+    if (t == 0) smallest = my_smallest, travel = my_travel, stale = my_stale;
+    if (my_stale) {
+#pragma omp single
+      {
+        try {
+          rebuild_pairs();
+          prepare_parts();
+          if (kernel_view().packed) kernels::pack_particles(p.view(), n, packed_.data());
+        } catch (...) {
+          failure = std::current_exception();
+        }
+      }
+      if (failure) return;
+    }
+    const kernels::ParticleView view = kernel_view();
+    for (int part = t; part < kParts; part += count) largest_of[part] = contact_part(dt, part, view);
+#pragma omp barrier
+    const double limit = config_.safety.max_overlap * my_smallest;
+    if (!(largest_of[0] <= limit && largest_of[1] <= limit)) return;  // check_overlaps() below decides
+    const Kinematics k(p);
+    if (part_boundary() < pairs_.size()) {
+      double* s = part_sums_.data();
+      check_of[t] = add_part_sums(k, ForceSums{s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n}, begin, end, half);
+    } else {
+      check_of[t] = second_kick(k, begin, end, half);
+    }
+  };
+  if (threads > 1) {
+#pragma omp parallel num_threads(threads)
+    body(omp_get_thread_num(), omp_get_num_threads());
+  } else {
+    body(0, 1);
+  }
+  if (failure) std::rethrow_exception(failure);
+  smallest_radius_ = smallest;
+  if (!stale) pairs_.note_step(travel, factor);
+  const double limit = config_.safety.max_overlap * smallest;
+  if (!(largest_of[0] <= limit && largest_of[1] <= limit)) {
+    check_overlaps();  // throws, unless each pair is within its own smaller radius's limit
+    std::fill(std::begin(check_of), std::end(check_of), 0.0);
+    const Kinematics k(p);
+    if (part_boundary() < pairs_.size()) {
+      double* s = part_sums_.data();
+      check_of[0] = add_part_sums(k, ForceSums{s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n}, 0, n, half);
+    } else {
+      check_of[0] = second_kick(k, 0, n, half);
+    }
+  }
+    const double check = check_of[0] + check_of[1];
   time_ += dt;
   ++steps_;
   if (!std::isfinite(check)) {

@@ -4,8 +4,11 @@
 
 namespace swell::kernels {
 
-void pack_particles(const ParticleView& p, std::size_t n, double* packed) {
-  std::size_t k = 0;
+void pack_particles(const ParticleView& p, std::size_t n, double* packed) { pack_particles(p, 0, n, packed); }
+
+void pack_particles(const ParticleView& p, std::size_t begin, std::size_t end, double* packed) {
+  const std::size_t n = end;
+  std::size_t k = begin;
 #if defined(__AVX512F__)
   // Eight particles at a time: four field vectors become eight 4-double rows, whose 128-bit
   // halves are interleaved by two unpacks and two two-source permutes.

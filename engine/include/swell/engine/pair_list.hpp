@@ -45,9 +45,18 @@ class PairList {
   // True when the bounds can close the skin (twice the travel plus twice the largest radius
   // increase). It is never false while needs_rebuild() is true: the travel bound is at least
   // every displacement; the margin covers the round-off of the position updates.
-  bool stale() const {
-    return 2.0 * travel_ * (1.0 + 1e-9) + 2.0 * r_max0_ * (growth_ - 1.0) * (1.0 + 1e-9) >= skin_;
-  }
+  bool stale() const { return bounds().stale_after(0.0, 1.0); }
+  // The bounds noted so far, as a value: threads that decide on a rebuild test a copy taken
+  // before the step, which the rebuild by one of them cannot change under the others.
+  struct Bounds {
+    double travel, growth, r_max0, skin;
+    // Whether note_step(max_travel, growth_factor) would make the list stale.
+    bool stale_after(double max_travel, double growth_factor) const {
+      const double t = travel + max_travel, g = growth * growth_factor;
+      return 2.0 * t * (1.0 + 1e-9) + 2.0 * r_max0 * (g - 1.0) * (1.0 + 1e-9) >= skin;
+    }
+  };
+  Bounds bounds() const { return {travel_, growth_, r_max0_, skin_}; }
 
   std::size_t size() const { return key_.size(); }
   const std::vector<std::uint64_t>& keys() const { return key_; }

@@ -30,6 +30,7 @@ struct Particles {
   // inv_mass = 1 / mass and inv_inertia from mass and radius, for every particle (the time step
   // scales them by the growth factor instead).
   void resync_inverses();
+  void resync_inverses(std::size_t begin, std::size_t end);  // particles [begin, end) only
 };
 
 }  // namespace swell

@@ -1,6 +1,7 @@
 #pragma once
 // The swelling run: owns the particles, pair list, contact history and the protocol G1-G5,
 // and the order of a time step (I1). No global state: several can live in one process.
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -49,14 +50,15 @@ class Simulation {
   explicit Simulation(Config config, KernelKind kernel = KernelKind::Simd);
   KernelKind kernel() const { return kernel_; }
   void set_kernel(KernelKind kernel) { kernel_ = kernel; }
-  // OpenMP threads for the contact kernel, used when there are at least `min_pairs` candidate
-  // pairs. Below that the arrays fit in one core's cache and moving the per-pair results
-  // between cores costs more than the second core saves (measured: N = 1728 at nu = 0.64,
-  // 7.7e3 pairs, is slower on two threads; docs/benchmarks.md). Results do not depend on it.
-  void set_threads(int threads, std::size_t min_pairs = 50000) {
-    threads_ = threads < 1 ? 1 : threads;
-    parallel_pairs_ = min_pairs;
-  }
+  // OpenMP threads for a step. A step whose pairs are split in two parts (see set_split_pairs)
+  // runs each part, and its share of the particle loops, on its own thread; results are bitwise
+  // the same for any thread count. A step with one part runs on one thread.
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  // Pair lists of at least `min_pairs` pairs are split into two parts, each summed into its own
+  // set of forces, the two sets added per particle. This changes the order of the force sums,
+  // so results depend on it (round-off only); kSplitPairs is the default of every run.
+  void set_split_pairs(std::size_t min_pairs) { split_pairs_ = min_pairs; }
+  static constexpr std::size_t kSplitPairs = 50000;
   int threads() const { return threads_; }
 
   const Config& config() const { return config_; }
@@ -116,20 +118,28 @@ class Simulation {
   void rebuild_pairs();
   void compute_forces(double dt);      // B1/B2 from the current velocities, then contacts
   void add_contact_forces(double dt);  // the contact kernel and the ordered sum into F, q
-  void check_overlaps() const;         // safety.max_overlap; throws NumericalError
+  std::size_t part_boundary() const;   // first pair of the second part (the pair count: one part)
+  void prepare_parts();                // sizes the touching lists, part sums and packed copy
+  kernels::ParticleView kernel_view() const;  // with the packed copy when the kernel uses it
+  // The kernel on part 0 or 1 of the pairs and their ordered sum into F, q (part 0) or
+  // part_sums_ (part 1). Returns the part's largest overlap.
+  double contact_part(double dt, int part, const kernels::ParticleView& particles);
+  void check_overlaps() const;         // safety.max_overlap, pair by pair; throws NumericalError
   bool damping_on() const;
   void advance_phase();
 
   Config config_;
   KernelKind kernel_;
   int threads_ = 1;
-  std::size_t parallel_pairs_ = 50000;
+  static constexpr int kParts = 2;
+  std::size_t split_pairs_ = kSplitPairs;
   Particles particles_;
   PairList pairs_;
   ContactTable history_;
   PairResults results_;
   aligned_vector<double> packed_;  // the kernel's packed copy of the particles, refilled every step
-  std::vector<std::int32_t> touching_;  // pairs in contact this step, in pair order (for the sum)
+  std::array<std::vector<std::int32_t>, kParts> touching_;  // each part's pairs in contact, in pair order
+  aligned_vector<double> part_sums_;  // the second part's F and q sums: fx, fy, fz, tx, ty, tz, n each
   std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
   bool history_keyed_apart_ = false;
   std::int64_t next_reorder_step_ = 0, reorders_ = 0;

@@ -15,5 +15,8 @@ constexpr std::size_t kPackedStride = 12;
 
 // Writes particles [0, n) of `p` into `packed` (kPackedStride * n doubles, 32-byte aligned).
 void pack_particles(const ParticleView& p, std::size_t n, double* packed);
+// Particles [begin, end) only, into their rows of the same buffer (a row is 96 bytes, so every
+// row keeps the buffer's 32-byte alignment), for threads that each pack their own range.
+void pack_particles(const ParticleView& p, std::size_t begin, std::size_t end, double* packed);
 
 }  // namespace swell::kernels

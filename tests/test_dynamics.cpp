@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -462,9 +463,11 @@ TEST(Safety, OverlapBeyondTheLimitThrowsNamingTheParticles) {
 
 TEST(Safety, OverlapBeyondTheLimitIsFoundWhereverThePairIsInTheList) {
   // The limit test first reduces all overlaps to their maximum (eight lanes, then a tail):
-  // each particle in turn is pushed into its +x, +y or +z neighbour, so the offending pair is
-  // each of the lattice's 81 pairs in turn and takes every position in the pair list.
-  std::size_t pairs = 0;
+  // each particle in turn is pushed into its +x, +y or +z neighbour, so that the offending pair
+  // is each of the lattice's 81 bonds in turn; its positions in the pair list must have covered
+  // all eight lanes and the tail.
+  std::set<std::size_t> lanes;
+  bool tail = false;
   for (int axis = 0; axis < 3; ++axis) {
     for (std::size_t k = 0; k < 27; ++k) {
       swell::Simulation sim = lattice_at_rest();
@@ -473,12 +476,17 @@ TEST(Safety, OverlapBeyondTheLimitIsFoundWhereverThePairIsInTheList) {
       for (std::size_t q = 0; q < p.size(); ++q) p.set_radius(q, a, sim.config().system.density);
       (axis == 0 ? p.x : axis == 1 ? p.y : p.z)[k] += s - 2 * a + 1.2 * a;
       EXPECT_THROW(sim.refresh(), swell::NumericalError) << "particle " << k << ", axis " << axis;
-      pairs = sim.pairs().size();
+      const auto& overlap = sim.pair_results().overlap;
+      const std::size_t m = overlap.size();
+      for (std::size_t q = 0; q < m; ++q) {
+        if (overlap[q] <= a) continue;
+        if (q >= m / 8 * 8) tail = true;
+        else lanes.insert(q % 8);
+      }
     }
   }
-  // One pair per lattice bond but the pushed particle's bond behind it, which left the skin:
-  // every position of the list was the offending pair's in some case.
-  EXPECT_EQ(pairs, 80u);
+  EXPECT_EQ(lanes.size(), 8u);
+  EXPECT_TRUE(tail);
 }
 
 }  // namespace

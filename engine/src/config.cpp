@@ -160,8 +160,12 @@ const std::vector<Field>& fields() {
                      [](const Config& c) { return 0.05 * c.contact.normal.gamma; }, non_negative()));
     t.push_back(real("output", "interval", "us", "time between samples of the series, dt_out (G5)",
                      [](Config& c) -> double& { return c.output.interval; }, constant(0.01), positive()));
+    // 0.1: the whole default run took 230 s against 254 s at 0.25, run side by side (1267
+    // pair-list builds against 509: a build costs 0.15-1 ms, the candidates apart cost every
+    // step); 0.05 was no better (207 s against 209 s, side by side, a later build). The
+    // trajectory does not depend on the skin, bit for bit (docs/benchmarks.md).
     t.push_back(real("neighbor", "skin", "largest radius", "pair-list skin, in units of the current largest radius",
-                     [](Config& c) -> double& { return c.neighbor.skin; }, constant(0.25),
+                     [](Config& c) -> double& { return c.neighbor.skin; }, constant(0.1),
                      Range{0.0, 4.0, true, false}));
     t.push_back(real("safety", "max_overlap", "smaller radius",
                      "stop the run when an overlap exceeds this fraction of the smaller radius",

@@ -280,6 +280,9 @@ double add_part_sums(Kinematics k, const ForceSums& s, std::size_t begin, std::s
   return check;
 }
 
+// Particles per chunk of the first half step: 19 arrays of 256 doubles, 39 kB, within L1 (48 kB).
+constexpr std::size_t kKickChunk = 256;
+
 // Thread t's share of n particles: boundaries at multiples of 8, so vector loops see whole blocks.
 std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
   const std::size_t blocks = (n + 7) / 8, tt = static_cast<std::size_t>(t), tn = static_cast<std::size_t>(threads);
@@ -486,10 +489,19 @@ void Simulation::step() {
   auto body = [&](int t, int count) {
     const auto [begin, end] = share(n, t, count);
     const Kinematics before(p);  // a rebuild re-orders (and so re-allocates) the arrays
-    first_of[t] = grow ? kick_drift_grow<true>(before, begin, end, half, dt, factor, config_.system.density, gb, gbr)
-                       : kick_drift_grow<false>(before, begin, end, half, dt, 1.0, config_.system.density, gb, gbr);
-    if (resync) p.resync_inverses(begin, end);
-    if (pack) kernels::pack_particles(p.view(), begin, end, packed_.data());
+    // In chunks that fit L1 together, so that the packing reads what the kick just wrote.
+    FirstHalf mine{0.0, std::numeric_limits<double>::infinity()};
+    for (std::size_t c = begin; c < end; c += kKickChunk) {
+      const std::size_t e = std::min(end, c + kKickChunk);
+      const FirstHalf f =
+          grow ? kick_drift_grow<true>(before, c, e, half, dt, factor, config_.system.density, gb, gbr)
+               : kick_drift_grow<false>(before, c, e, half, dt, 1.0, config_.system.density, gb, gbr);
+      mine.max_speed_sq = std::max(mine.max_speed_sq, f.max_speed_sq);
+      mine.min_radius = std::min(mine.min_radius, f.min_radius);
+      if (resync) p.resync_inverses(c, e);
+      if (pack) kernels::pack_particles(p.view(), c, e, packed_.data());
+    }
+    first_of[t] = mine;
 #pragma omp barrier
     // Every thread combines the same partial results in the same order and so decides alike.
     double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity();

@@ -58,7 +58,7 @@ struct OutputConfig {
 };
 
 struct NeighborConfig {
-  double skin = 0.25;  // pair-list skin, in units of the current largest radius
+  double skin = 0.1;  // pair-list skin, in units of the current largest radius
 };
 
 struct SafetyConfig {

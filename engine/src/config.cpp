@@ -164,7 +164,9 @@ const std::vector<Field>& fields() {
     // pair-list builds against 509: a build costs 0.15-1 ms, the candidates apart cost every
     // step); 0.05 was no better (207 s against 209 s, side by side, a later build). The
     // trajectory does not depend on the skin, bit for bit (docs/benchmarks.md).
-    t.push_back(real("neighbor", "skin", "largest radius", "pair-list skin, in units of the current largest radius",
+    t.push_back(real("neighbor", "skin", "largest radius",
+                     "pair-list skin, in units of the current largest radius (widened while particles are fast, so "
+                     "that a list lasts ~100 steps; at most 1)",
                      [](Config& c) -> double& { return c.neighbor.skin; }, constant(0.1),
                      Range{0.0, 4.0, true, false}));
     t.push_back(real("safety", "max_overlap", "smaller radius",

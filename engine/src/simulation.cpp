@@ -135,11 +135,23 @@ void Simulation::rebuild_pairs() {
     next_reorder_step_ = steps_ + kReorderInterval;
     ++reorders_;
   }
-  pairs_.build(particles_, config_.system.box_length, config_.neighbor.skin * r_max);
+  pairs_.build(particles_, config_.system.box_length, build_skin(r_max));
   history_ = history_.merged(history_keyed_apart_ ? history_keys_ : old_keys, pairs_.keys());
   results_ = results_.merged(old_keys, pairs_.keys());
   history_keys_.clear();
   history_keyed_apart_ = false;
+}
+
+double Simulation::build_skin(double r_max) const {
+  // The configured skin, widened while the particles are fast so that the list lasts about
+  // kListSteps steps: at the start (u_mix = 0.1) a skin of 0.1 radii lasts ~16 steps and a
+  // rebuild costs ~10 steps. Capped at one radius. A function of the state only, and the
+  // trajectory does not depend on the skin, so results stay deterministic and unchanged.
+  const Particles& p = particles_;
+  double v2 = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) v2 = std::max(v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);
+  const double wide = 2.0 * static_cast<double>(kListSteps) * std::sqrt(v2) * next_dt();
+  return std::max(config_.neighbor.skin * r_max, std::min(wide, r_max));
 }
 
 bool Simulation::damping_on() const {

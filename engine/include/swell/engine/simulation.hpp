@@ -116,6 +116,8 @@ class Simulation {
   void initialize_lattice();  // G1
   void initialize_velocities();  // G2
   void rebuild_pairs();
+  double build_skin(double r_max) const;  // neighbor.skin r_max, or wider while particles are fast
+  static constexpr std::int64_t kListSteps = 100;  // the steps a pair list should last at least
   void compute_forces(double dt);      // B1/B2 from the current velocities, then contacts
   void add_contact_forces(double dt);  // the contact kernel and the ordered sum into F, q
   std::size_t part_boundary() const;   // first pair of the second part (the pair count: one part)

@@ -561,7 +561,12 @@ void Simulation::step() {
   if (!stale) pairs_.note_step(travel, factor);
   const double limit = config_.safety.max_overlap * smallest;
   if (!(largest_of[0] <= limit && largest_of[1] <= limit)) {
-    check_overlaps();  // throws, unless each pair is within its own smaller radius's limit
+    try {
+      check_overlaps();  // throws, unless each pair is within its own smaller radius's limit
+    } catch (...) {
+      std::fill(part_sums_.begin(), part_sums_.end(), 0.0);  // zero between steps, as always
+      throw;
+    }
     std::fill(std::begin(check_of), std::end(check_of), 0.0);
     const Kinematics k(p);
     if (part_boundary() < pairs_.size()) {

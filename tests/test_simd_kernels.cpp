@@ -264,6 +264,31 @@ TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
   EXPECT_EQ(sa.contacts, sb.contacts);
 }
 
+TEST(Threads, SplitRunContinuedFromItsExportedStateIsBitwiseTheSame) {
+  // The second part's sums are zero between steps, so the exported state (what a checkpoint
+  // holds) is all a split run needs to continue: on two threads, restored after half the run,
+  // continued on one thread, it must end bitwise where the uninterrupted run ends.
+  const Config c = parse_config("", {"system.n_per_side=6", "system.box_length=0.0125", "growth.rate=0.5",
+                                     "growth.target_volume_fraction=0.62", "sliding.mu=0.3"});
+  Simulation whole(c), first(c);
+  for (Simulation* s : {&whole, &first}) s->set_split_pairs(0), s->set_threads(2);
+  while (first.volume_fraction() < 0.45) first.step();
+  Simulation rest = Simulation::from_state(c, first.kernel(), first.export_state());
+  rest.set_split_pairs(0);
+  rest.set_threads(1);
+  while (!whole.finished()) whole.step();
+  while (!rest.finished()) rest.step();
+  ASSERT_EQ(whole.step_count(), rest.step_count());
+  ASSERT_GT(whole.sample().coordination, 4.0);
+  const Particles& a = whole.particles();
+  const Particles& b = rest.particles();
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(std::memcmp(&a.x[k], &b.x[k], sizeof(double)), 0) << k;
+    ASSERT_EQ(std::memcmp(&a.vy[k], &b.vy[k], sizeof(double)), 0) << k;
+    ASSERT_EQ(std::memcmp(&a.tz[k], &b.tz[k], sizeof(double)), 0) << k;
+  }
+}
+
 TEST(SimdKernel, SparseBatchesAreDeferredAndGiveEachPairItsOwnBits) {
   // Few touching pairs among many apart (the loose packing's candidates): batches with fewer than
   // half their lanes touching are reset and computed later in full batches. Against the

@@ -273,7 +273,8 @@ double second_kick(Kinematics k, std::size_t begin, std::size_t end, double half
 }
 
 // The sums of the second part of the pairs, added to the first part's in F and q (and reset to
-// zero for the next step), fused with the second half kick when `half` is given.
+// zero for the next step), then with Kick the second half kick as in second_kick().
+template <bool Kick>
 double add_part_sums(Kinematics k, const ForceSums& s, std::size_t begin, std::size_t end, double half) {
   double check = 0.0;
 #pragma omp simd reduction(+ : check)
@@ -281,15 +282,23 @@ double add_part_sums(Kinematics k, const ForceSums& s, std::size_t begin, std::s
     k.fx[i] += s.fx[i], k.fy[i] += s.fy[i], k.fz[i] += s.fz[i];
     k.tx[i] += s.tx[i], k.ty[i] += s.ty[i], k.tz[i] += s.tz[i];
     s.fx[i] = 0.0, s.fy[i] = 0.0, s.fz[i] = 0.0, s.tx[i] = 0.0, s.ty[i] = 0.0, s.tz[i] = 0.0;
-    k.vx[i] += k.fx[i] * k.inv_mass[i] * half;
-    k.vy[i] += k.fy[i] * k.inv_mass[i] * half;
-    k.vz[i] += k.fz[i] * k.inv_mass[i] * half;
-    k.wx[i] += k.tx[i] * k.inv_inertia[i] * half;
-    k.wy[i] += k.ty[i] * k.inv_inertia[i] * half;
-    k.wz[i] += k.tz[i] * k.inv_inertia[i] * half;
-    check += k.vx[i] + k.vy[i] + k.vz[i] + k.wx[i] + k.wy[i] + k.wz[i];
+    if constexpr (Kick) {
+      k.vx[i] += k.fx[i] * k.inv_mass[i] * half;
+      k.vy[i] += k.fy[i] * k.inv_mass[i] * half;
+      k.vz[i] += k.fz[i] * k.inv_mass[i] * half;
+      k.wx[i] += k.tx[i] * k.inv_inertia[i] * half;
+      k.wy[i] += k.ty[i] * k.inv_inertia[i] * half;
+      k.wz[i] += k.tz[i] * k.inv_inertia[i] * half;
+      check += k.vx[i] + k.vy[i] + k.vz[i] + k.wx[i] + k.wy[i] + k.wz[i];
+    }
   }
   return check;
+}
+
+// The second part's sums, six arrays of n in one buffer.
+ForceSums scratch_sums(aligned_vector<double>& buffer, std::size_t n) {
+  double* s = buffer.data();
+  return {s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n};
 }
 
 // Particles per chunk of the first half step: 19 arrays of 256 doubles, 39 kB, within L1 (48 kB).
@@ -379,10 +388,8 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
     count += flags[q] & kernels::kTouching;
   }
   const kernels::PairResultView r = results;
-  const std::size_t n = p.size();
-  double* s = part_sums_.data();
   const ForceSums k = part == 0 ? ForceSums{p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()}
-                                : ForceSums{s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n};
+                                : scratch_sums(part_sums_, p.size());
   std::size_t t = 0;
   while (t < count) {
     const auto i = static_cast<std::size_t>(pi[list[t]]);
@@ -408,12 +415,8 @@ void Simulation::add_contact_forces(double dt) {
   if (view.packed) kernels::pack_particles(view, particles_.size(), packed_.data());
   const double largest = std::max(contact_part(dt, 0, view), contact_part(dt, 1, view));
   if (!(largest <= config_.safety.max_overlap * smallest_radius_)) check_overlaps();
-  if (part_boundary() < pairs_.size()) {
-    Particles& p = particles_;
-    const std::size_t n = p.size();
-    double* s = part_sums_.data();
-    add_part_sums(Kinematics(p), ForceSums{s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n}, 0, n, 0.0);
-  }
+  if (part_boundary() < pairs_.size())
+    add_part_sums<false>(Kinematics(particles_), scratch_sums(part_sums_, particles_.size()), 0, particles_.size(), 0.0);
 }
 
 void Simulation::check_overlaps() const {
@@ -498,6 +501,12 @@ void Simulation::step() {
   bool stale = false;  // the decisions of thread 0, which all threads make alike
   std::exception_ptr failure;
   double smallest = 0.0, travel = 0.0;
+  // The second half kick of particles [begin, end), adding the second part's sums first if any.
+  auto second_half = [&](std::size_t begin, std::size_t end) {
+    const Kinematics k(p);
+    return part_boundary() < pairs_.size() ? add_part_sums<true>(k, scratch_sums(part_sums_, n), begin, end, half)
+                                           : second_kick(k, begin, end, half);
+  };
   auto body = [&](int t, int count) {
     const auto [begin, end] = share(n, t, count);
     const Kinematics before(p);  // a rebuild re-orders (and so re-allocates) the arrays
@@ -542,13 +551,7 @@ void Simulation::step() {
 #pragma omp barrier
     const double limit = config_.safety.max_overlap * my_smallest;
     if (!(largest_of[0] <= limit && largest_of[1] <= limit)) return;  // check_overlaps() below decides
-    const Kinematics k(p);
-    if (part_boundary() < pairs_.size()) {
-      double* s = part_sums_.data();
-      check_of[t] = add_part_sums(k, ForceSums{s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n}, begin, end, half);
-    } else {
-      check_of[t] = second_kick(k, begin, end, half);
-    }
+    check_of[t] = second_half(begin, end);
   };
   if (threads > 1) {
 #pragma omp parallel num_threads(threads)
@@ -568,15 +571,9 @@ void Simulation::step() {
       throw;
     }
     std::fill(std::begin(check_of), std::end(check_of), 0.0);
-    const Kinematics k(p);
-    if (part_boundary() < pairs_.size()) {
-      double* s = part_sums_.data();
-      check_of[0] = add_part_sums(k, ForceSums{s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n}, 0, n, half);
-    } else {
-      check_of[0] = second_kick(k, 0, n, half);
-    }
+    check_of[0] = second_half(0, n);
   }
-    const double check = check_of[0] + check_of[1];
+  const double check = check_of[0] + check_of[1];
   time_ += dt;
   ++steps_;
   if (!std::isfinite(check)) {

@@ -236,6 +236,15 @@ TEST(SimdKernel, DensePackingTrajectoryFollowsTheReference) {
               simd_diff, ulp_diff, radius, a.pressure, a.coordination, a.kinetic_energy);
 }
 
+// Positions, a velocity, an angular velocity and a torque component of every particle, bit for bit.
+void expect_bitwise_same(const Particles& a, const Particles& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    for (auto field : {&Particles::x, &Particles::vy, &Particles::wz, &Particles::tz})
+      ASSERT_EQ(std::memcmp(&(a.*field)[k], &(b.*field)[k], sizeof(double)), 0) << k;
+  }
+}
+
 TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
   const Config c = parse_config("", {"system.n_per_side=6", "system.box_length=0.0125", "growth.rate=0.5",
                                      "growth.target_volume_fraction=0.62", "sliding.mu=0.3"});
@@ -252,13 +261,7 @@ TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
   }
   ASSERT_TRUE(two.finished());
   ASSERT_GT(one.sample().coordination, 4.0);
-  const Particles& a = one.particles();
-  const Particles& b = two.particles();
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    ASSERT_EQ(std::memcmp(&a.x[k], &b.x[k], sizeof(double)), 0) << k;
-    ASSERT_EQ(std::memcmp(&a.vy[k], &b.vy[k], sizeof(double)), 0) << k;
-    ASSERT_EQ(std::memcmp(&a.wz[k], &b.wz[k], sizeof(double)), 0) << k;
-  }
+  expect_bitwise_same(one.particles(), two.particles());
   const Sample sa = one.sample(), sb = two.sample();
   EXPECT_EQ(std::memcmp(&sa.pressure, &sb.pressure, sizeof(double)), 0);
   EXPECT_EQ(sa.contacts, sb.contacts);
@@ -280,13 +283,7 @@ TEST(Threads, SplitRunContinuedFromItsExportedStateIsBitwiseTheSame) {
   while (!rest.finished()) rest.step();
   ASSERT_EQ(whole.step_count(), rest.step_count());
   ASSERT_GT(whole.sample().coordination, 4.0);
-  const Particles& a = whole.particles();
-  const Particles& b = rest.particles();
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    ASSERT_EQ(std::memcmp(&a.x[k], &b.x[k], sizeof(double)), 0) << k;
-    ASSERT_EQ(std::memcmp(&a.vy[k], &b.vy[k], sizeof(double)), 0) << k;
-    ASSERT_EQ(std::memcmp(&a.tz[k], &b.tz[k], sizeof(double)), 0) << k;
-  }
+  expect_bitwise_same(whole.particles(), rest.particles());
 }
 
 TEST(SimdKernel, SparseBatchesAreDeferredAndGiveEachPairItsOwnBits) {

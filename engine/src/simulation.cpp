@@ -256,32 +256,19 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
   return {max_speed_sq, min_radius};
 }
 
-// I1 second half kick of particles [begin, end). Returns a sum that is finite iff every velocity is.
-double second_kick(Kinematics k, std::size_t begin, std::size_t end, double half) {
+// The end of a step for particles [begin, end): with AddSums the second part's sums are added
+// to the first part's in F and q (and reset to zero for the next step); with Kick the I1 second
+// half kick follows. Returns a sum that is finite iff every velocity is (0 without Kick).
+template <bool AddSums, bool Kick>
+double finish_particles(Kinematics k, const ForceSums& s, std::size_t begin, std::size_t end, double half) {
   double check = 0.0;
 #pragma omp simd reduction(+ : check)
   for (std::size_t i = begin; i < end; ++i) {
-    k.vx[i] += k.fx[i] * k.inv_mass[i] * half;
-    k.vy[i] += k.fy[i] * k.inv_mass[i] * half;
-    k.vz[i] += k.fz[i] * k.inv_mass[i] * half;
-    k.wx[i] += k.tx[i] * k.inv_inertia[i] * half;
-    k.wy[i] += k.ty[i] * k.inv_inertia[i] * half;
-    k.wz[i] += k.tz[i] * k.inv_inertia[i] * half;
-    check += k.vx[i] + k.vy[i] + k.vz[i] + k.wx[i] + k.wy[i] + k.wz[i];
-  }
-  return check;
-}
-
-// The sums of the second part of the pairs, added to the first part's in F and q (and reset to
-// zero for the next step), then with Kick the second half kick as in second_kick().
-template <bool Kick>
-double add_part_sums(Kinematics k, const ForceSums& s, std::size_t begin, std::size_t end, double half) {
-  double check = 0.0;
-#pragma omp simd reduction(+ : check)
-  for (std::size_t i = begin; i < end; ++i) {
-    k.fx[i] += s.fx[i], k.fy[i] += s.fy[i], k.fz[i] += s.fz[i];
-    k.tx[i] += s.tx[i], k.ty[i] += s.ty[i], k.tz[i] += s.tz[i];
-    s.fx[i] = 0.0, s.fy[i] = 0.0, s.fz[i] = 0.0, s.tx[i] = 0.0, s.ty[i] = 0.0, s.tz[i] = 0.0;
+    if constexpr (AddSums) {
+      k.fx[i] += s.fx[i], k.fy[i] += s.fy[i], k.fz[i] += s.fz[i];
+      k.tx[i] += s.tx[i], k.ty[i] += s.ty[i], k.tz[i] += s.tz[i];
+      s.fx[i] = 0.0, s.fy[i] = 0.0, s.fz[i] = 0.0, s.tx[i] = 0.0, s.ty[i] = 0.0, s.tz[i] = 0.0;
+    }
     if constexpr (Kick) {
       k.vx[i] += k.fx[i] * k.inv_mass[i] * half;
       k.vy[i] += k.fy[i] * k.inv_mass[i] * half;
@@ -416,7 +403,8 @@ void Simulation::add_contact_forces(double dt) {
   const double largest = std::max(contact_part(dt, 0, view), contact_part(dt, 1, view));
   if (!(largest <= config_.safety.max_overlap * smallest_radius_)) check_overlaps();
   if (part_boundary() < pairs_.size())
-    add_part_sums<false>(Kinematics(particles_), scratch_sums(part_sums_, particles_.size()), 0, particles_.size(), 0.0);
+    finish_particles<true, false>(Kinematics(particles_), scratch_sums(part_sums_, particles_.size()), 0,
+                                  particles_.size(), 0.0);
 }
 
 void Simulation::check_overlaps() const {
@@ -504,8 +492,9 @@ void Simulation::step() {
   // The second half kick of particles [begin, end), adding the second part's sums first if any.
   auto second_half = [&](std::size_t begin, std::size_t end) {
     const Kinematics k(p);
-    return part_boundary() < pairs_.size() ? add_part_sums<true>(k, scratch_sums(part_sums_, n), begin, end, half)
-                                           : second_kick(k, begin, end, half);
+    return part_boundary() < pairs_.size()
+               ? finish_particles<true, true>(k, scratch_sums(part_sums_, n), begin, end, half)
+               : finish_particles<false, true>(k, ForceSums{}, begin, end, half);
   };
   auto body = [&](int t, int count) {
     const auto [begin, end] = share(n, t, count);

@@ -159,9 +159,23 @@ bool Simulation::damping_on() const {
 }
 
 namespace {
-// Raw views of the particle arrays for the integrator loops: restrict tells the compiler the
-// arrays do not overlap, so the loops vectorize without run-time alias checks.
-struct Kinematics {
+// Where a part of the pairs adds its forces and torques: F and q themselves, or a scratch set.
+struct ForceSums {
+  double* __restrict fx;
+  double* __restrict fy;
+  double* __restrict fz;
+  double* __restrict tx;
+  double* __restrict ty;
+  double* __restrict tz;
+};
+
+ForceSums force_sums_of(Particles& p) {
+  return {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
+}
+
+// Raw views of the particle arrays for the integrator loops (F and q from ForceSums): restrict
+// tells the compiler the arrays do not overlap, so the loops vectorize without run-time alias checks.
+struct Kinematics : ForceSums {
   double* __restrict x;
   double* __restrict y;
   double* __restrict z;
@@ -171,31 +185,14 @@ struct Kinematics {
   double* __restrict wx;
   double* __restrict wy;
   double* __restrict wz;
-  double* __restrict fx;
-  double* __restrict fy;
-  double* __restrict fz;
-  double* __restrict tx;
-  double* __restrict ty;
-  double* __restrict tz;
   double* __restrict radius;
   double* __restrict mass;
   double* __restrict inv_mass;
   double* __restrict inv_inertia;
   explicit Kinematics(Particles& p)
-      : x(p.x.data()), y(p.y.data()), z(p.z.data()), vx(p.vx.data()), vy(p.vy.data()), vz(p.vz.data()),
-        wx(p.wx.data()), wy(p.wy.data()), wz(p.wz.data()), fx(p.fx.data()), fy(p.fy.data()), fz(p.fz.data()),
-        tx(p.tx.data()), ty(p.ty.data()), tz(p.tz.data()), radius(p.radius.data()), mass(p.mass.data()),
-        inv_mass(p.inv_mass.data()), inv_inertia(p.inv_inertia.data()) {}
-};
-
-// Where a part of the pairs adds its forces and torques: F and q themselves, or a scratch set.
-struct ForceSums {
-  double* __restrict fx;
-  double* __restrict fy;
-  double* __restrict fz;
-  double* __restrict tx;
-  double* __restrict ty;
-  double* __restrict tz;
+      : ForceSums(force_sums_of(p)), x(p.x.data()), y(p.y.data()), z(p.z.data()), vx(p.vx.data()),
+        vy(p.vy.data()), vz(p.vz.data()), wx(p.wx.data()), wy(p.wy.data()), wz(p.wz.data()),
+        radius(p.radius.data()), mass(p.mass.data()), inv_mass(p.inv_mass.data()), inv_inertia(p.inv_inertia.data()) {}
 };
 
 // B1, B2: the background damping of particle i starts its force and torque sums.
@@ -297,6 +294,9 @@ std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
   return {std::min(n, 8 * (blocks * tt / tn)), std::min(n, 8 * (blocks * (tt + 1) / tn))};
 }
 
+// The overlap limit test on both parts' largest overlaps, false for a NaN (which std::max could drop).
+bool within_limit(const double (&largest)[2], double limit) { return largest[0] <= limit && largest[1] <= limit; }
+
 // Largest overlap of pairs [begin, end): eight running maxima the compiler keeps in one register
 // (a `reduction(max)` of std::max compiled to masked gathers, a tenth of a loose step). A NaN is
 // kept, so that it fails the limit test and reaches the per-pair check.
@@ -316,7 +316,6 @@ void Simulation::compute_forces(double dt) {
   const double gb = damping_on() ? config_.damping.background : 0.0;
   const double gbr = damping_on() ? config_.damping.background_rotational : 0.0;
   const Kinematics k(particles_);
-  smallest_radius_ = particles_.size() ? *std::min_element(particles_.radius.begin(), particles_.radius.end()) : 0.0;
   for (std::size_t i = 0; i < particles_.size(); ++i)
     background_damping(k, i, k.vx[i], k.vy[i], k.vz[i], k.wx[i], k.wy[i], k.wz[i], k.radius[i], gb, gbr);
   add_contact_forces(dt);
@@ -375,8 +374,7 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
     count += flags[q] & kernels::kTouching;
   }
   const kernels::PairResultView r = results;
-  const ForceSums k = part == 0 ? ForceSums{p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()}
-                                : scratch_sums(part_sums_, p.size());
+  const ForceSums k = part == 0 ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
   std::size_t t = 0;
   while (t < count) {
     const auto i = static_cast<std::size_t>(pi[list[t]]);
@@ -400,8 +398,10 @@ void Simulation::add_contact_forces(double dt) {
   prepare_parts();
   const kernels::ParticleView view = kernel_view();
   if (view.packed) kernels::pack_particles(view, particles_.size(), packed_.data());
-  const double largest = std::max(contact_part(dt, 0, view), contact_part(dt, 1, view));
-  if (!(largest <= config_.safety.max_overlap * smallest_radius_)) check_overlaps();
+  const double largest[2] = {contact_part(dt, 0, view), contact_part(dt, 1, view)};
+  const Particles& p = particles_;
+  const double smallest = p.size() ? *std::min_element(p.radius.begin(), p.radius.end()) : 0.0;
+  if (!within_limit(largest, config_.safety.max_overlap * smallest)) check_overlaps();
   if (part_boundary() < pairs_.size())
     finish_particles<true, false>(Kinematics(particles_), scratch_sums(part_sums_, particles_.size()), 0,
                                   particles_.size(), 0.0);
@@ -538,8 +538,7 @@ void Simulation::step() {
     const kernels::ParticleView view = kernel_view();
     for (int part = t; part < kParts; part += count) largest_of[part] = contact_part(dt, part, view);
 #pragma omp barrier
-    const double limit = config_.safety.max_overlap * my_smallest;
-    if (!(largest_of[0] <= limit && largest_of[1] <= limit)) return;  // check_overlaps() below decides
+    if (!within_limit(largest_of, config_.safety.max_overlap * my_smallest)) return;  // check_overlaps() below decides
     check_of[t] = second_half(begin, end);
   };
   if (threads > 1) {
@@ -549,10 +548,8 @@ void Simulation::step() {
     body(0, 1);
   }
   if (failure) std::rethrow_exception(failure);
-  smallest_radius_ = smallest;
   if (!stale) pairs_.note_step(travel, factor);
-  const double limit = config_.safety.max_overlap * smallest;
-  if (!(largest_of[0] <= limit && largest_of[1] <= limit)) {
+  if (!within_limit(largest_of, config_.safety.max_overlap * smallest)) {
     try {
       check_overlaps();  // throws, unless each pair is within its own smaller radius's limit
     } catch (...) {

@@ -7,7 +7,6 @@ namespace swell::kernels {
 void pack_particles(const ParticleView& p, std::size_t n, double* packed) { pack_particles(p, 0, n, packed); }
 
 void pack_particles(const ParticleView& p, std::size_t begin, std::size_t end, double* packed) {
-  const std::size_t n = end;
   std::size_t k = begin;
 #if defined(__AVX512F__)
   // Eight particles at a time: four field vectors become eight 4-double rows, whose 128-bit
@@ -27,7 +26,7 @@ void pack_particles(const ParticleView& p, std::size_t begin, std::size_t end, d
     }
   };
   const __m512d zero = _mm512_setzero_pd();
-  for (; k + 8 <= n; k += 8) {
+  for (; k + 8 <= end; k += 8) {
     double* out = packed + kPackedStride * k;
     rows(_mm512_loadu_pd(p.x + k), _mm512_loadu_pd(p.y + k), _mm512_loadu_pd(p.z + k), _mm512_loadu_pd(p.radius + k), out);
     rows(_mm512_loadu_pd(p.vx + k), _mm512_loadu_pd(p.vy + k), _mm512_loadu_pd(p.vz + k), _mm512_loadu_pd(p.wx + k),
@@ -35,7 +34,7 @@ void pack_particles(const ParticleView& p, std::size_t begin, std::size_t end, d
     rows(_mm512_loadu_pd(p.wy + k), _mm512_loadu_pd(p.wz + k), zero, zero, out + 8);
   }
 #endif
-  for (; k < n; ++k) {
+  for (; k < end; ++k) {
     double* out = packed + kPackedStride * k;
     const double values[kPackedStride] = {p.x[k],  p.y[k],  p.z[k],  p.radius[k], p.vx[k], p.vy[k],
                                           p.vz[k], p.wx[k], p.wy[k], p.wz[k],     0.0,     0.0};

@@ -148,7 +148,6 @@ class Simulation {
   Phase phase_ = Phase::Growth;
   double time_ = 0.0, phase_start_ = 0.0, dt_ = 0.0;
   double volume_fraction_ = 0.0, min_radius_ = 0.0;
-  double smallest_radius_ = 0.0;  // of the current radii, for the overlap check
   std::int64_t steps_ = 0;
 };
 

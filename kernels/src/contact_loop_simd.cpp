@@ -61,7 +61,12 @@ struct Traits<xsimd::batch<double, A>> {
   // batches: one 256-bit load per particle and a few shuffles, where the hardware supports it.
   static void packed_group(const double* packed, const std::int32_t* index, std::size_t g, B out[4]) {
     const double* row[width];
-    for (std::size_t l = 0; l < width; ++l) row[l] = packed + kPackedStride * static_cast<std::size_t>(index[l]) + 4 * g;
+    for (std::size_t l = 0; l < width; ++l) {
+      row[l] = packed + kPackedStride * static_cast<std::size_t>(index[l]) + 4 * g;
+      // Keeps the address in a general register: vectorized, the eight addresses cost a vector
+      // multiply and eight extractions on the pipes the law needs (about 4% of the kernel).
+      __asm__("" : "+r"(row[l]));
+    }
 #if defined(__AVX512F__)
     if constexpr (width == 8) {
       __m512d a[4];
@@ -161,6 +166,15 @@ bool all_apart_zeroed(const std::uint8_t* flags) {
   return bytes == apart_zeroed_bytes<W>(0);
 }
 
+// What every block of one loop shares, computed once per loop.
+struct LoopConstants {
+  const ContactParams& params;
+  LawConstants law;
+  double box_length, inverse_box_length, dt;
+  LoopConstants(const ContactParams& p, double box, double step)
+      : params(p), law(p), box_length(box), inverse_box_length(1.0 / box), dt(step) {}
+};
+
 // Pair indices whose law is run later in full batches (see block()).
 using Deferred = std::vector<std::int32_t>;
 
@@ -178,13 +192,13 @@ std::array<double*, 10> force_fields(const PairResultView& r) {  // all results 
 // `deferred`, to be computed in full batches by run_deferred().
 template <class T>
 void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
-           std::size_t k, double box_length, const ContactParams& params, double dt, Deferred* deferred) {
+           std::size_t k, const LoopConstants& c, Deferred* deferred) {
   using Tr = Traits<T>;
   constexpr std::size_t W = Tr::width;
   const std::int32_t* ii = pairs.i + k;
   const std::int32_t* jj = pairs.j + k;
   const Positions<T> pi = Tr::positions(p, ii), pj = Tr::positions(p, jj);
-  const T L(box_length), inverse_L(1.0 / box_length);
+  const T L(c.box_length), inverse_L(c.inverse_box_length);
   lanes::Vec3<T> branch{pi.x - pj.x, pi.y - pj.y, pi.z - pj.z};
   branch.x = branch.x - L * lanes::round(branch.x * inverse_L);  // minimum image
   branch.y = branch.y - L * lanes::round(branch.y * inverse_L);
@@ -216,7 +230,7 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
                        {Tr::load(h.slide_x + k), Tr::load(h.slide_y + k), Tr::load(h.slide_z + k)},
                        {Tr::load(h.roll_x + k), Tr::load(h.roll_y + k), Tr::load(h.roll_z + k)},
                        {Tr::load(h.twist_x + k), Tr::load(h.twist_y + k), Tr::load(h.twist_z + k)}};
-  const ContactLanes<T> r = contact_law(branch, bi, bj, hist, params, T(dt));
+  const ContactLanes<T> r = contact_law(branch, bi, bj, hist, c.params, c.law, T(c.dt));
   Tr::store(h.max_overlap + k, hist.max_overlap);
   Tr::store(h.slide_x + k, hist.sliding.x), Tr::store(h.slide_y + k, hist.sliding.y), Tr::store(h.slide_z + k, hist.sliding.z);
   Tr::store(h.roll_x + k, hist.rolling.x), Tr::store(h.roll_y + k, hist.rolling.y), Tr::store(h.roll_z + k, hist.rolling.z);
@@ -246,7 +260,7 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
 // a batch-sized staging block, the law runs on it, and the results are copied back.
 template <class T>
 void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
-                  const Deferred& list, double box_length, const ContactParams& params, double dt) {
+                  const Deferred& list, const LoopConstants& c) {
   constexpr std::size_t W = Traits<T>::width;
   const std::array<double*, 10> history = history_fields(h), forces = force_fields(out);
   std::size_t d = 0;
@@ -263,7 +277,7 @@ void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryVie
     const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
     const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
                                         so[6], so[7], so[8], so[9], s_overlap, sf};
-    block<T>(p, staged_pairs, staged_history, staged_results, 0, box_length, params, dt, nullptr);
+    block<T>(p, staged_pairs, staged_history, staged_results, 0, c, nullptr);
     for (std::size_t l = 0; l < W; ++l) {
       const auto q = static_cast<std::size_t>(list[d + l]);
       for (std::size_t f = 0; f < 10; ++f) history[f][q] = sh[f][l], forces[f][q] = so[f][l];
@@ -272,7 +286,7 @@ void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryVie
     }
   }
   for (; d < list.size(); ++d)
-    block<double>(p, pairs, h, out, static_cast<std::size_t>(list[d]), box_length, params, dt, nullptr);
+    block<double>(p, pairs, h, out, static_cast<std::size_t>(list[d]), c, nullptr);
 }
 
 // Every lane's result depends on that pair alone (batch-level tests only skip work), so the
@@ -280,13 +294,14 @@ void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryVie
 template <class T>
 void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
           std::size_t begin, std::size_t end, double box_length, const ContactParams& params, double dt) {
+  const LoopConstants c(params, box_length, dt);
   constexpr std::size_t W = Traits<T>::width;
   thread_local Deferred deferred;
   deferred.clear();
   std::size_t k = begin;
-  for (; k + W <= end; k += W) block<T>(p, pairs, h, out, k, box_length, params, dt, &deferred);
-  for (; k < end; ++k) block<double>(p, pairs, h, out, k, box_length, params, dt, nullptr);
-  run_deferred<T>(p, pairs, h, out, deferred, box_length, params, dt);
+  for (; k + W <= end; k += W) block<T>(p, pairs, h, out, k, c, &deferred);
+  for (; k < end; ++k) block<double>(p, pairs, h, out, k, c, nullptr);
+  run_deferred<T>(p, pairs, h, out, deferred, c);
 }
 
 }  // namespace

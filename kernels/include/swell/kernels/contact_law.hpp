@@ -24,7 +24,7 @@ struct ContactLanes {
 
 template <class T>
 SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const BodyLanes<T>& bi, const BodyLanes<T>& bj,
-                            HistoryLanes<T>& h, const ContactParams& params, const T& dt) {
+                            HistoryLanes<T>& h, const ContactParams& params, const LawConstants& c, const T& dt) {
   using lanes::cross;
   using lanes::select;
   using V = lanes::Vec3<T>;
@@ -36,7 +36,7 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
   r.touching = g.overlap > T(0.0);
 
   T max_overlap = h.max_overlap;
-  const T f_n = normal_force(g.overlap, g.d_ij, g.inverse_d_ij, v.normal, max_overlap, params.normal);
+  const T f_n = normal_force(g.overlap, g.d_ij, g.inverse_d_ij, v.normal, max_overlap, params.normal, c.range);
   const T coulomb = params.coulomb == CoulombNormalForce::AdhesionCorrected
                         ? lanes::max(T(0.0), f_n + T(params.normal.kc) * g.overlap)
                         : lanes::abs(f_n);  // S3
@@ -44,11 +44,11 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
   V sliding = h.sliding, rolling = h.rolling;
   rotate_tangential(sliding, rolling, n);
   sliding = sliding + v.sliding * dt;
-  const ModeLanes<T> slide = spring_dashpot_coulomb(sliding, v.sliding, params.sliding, coulomb);
+  const ModeLanes<T> slide = spring_dashpot_coulomb(sliding, v.sliding, params.sliding, c.sliding_minus_inverse_k, coulomb);
   rolling = rolling + v.rolling * dt;
-  const ModeLanes<T> roll = spring_dashpot_coulomb(rolling, v.rolling, params.rolling, coulomb);
+  const ModeLanes<T> roll = spring_dashpot_coulomb(rolling, v.rolling, params.rolling, c.rolling_minus_inverse_k, coulomb);
   T twist_length = integrate_torsion(h.torsion, n, v.spin, dt);
-  const AxialLanes<T> twist = axial_spring_dashpot_coulomb(twist_length, v.spin, params.torsion, coulomb);
+  const AxialLanes<T> twist = axial_spring_dashpot_coulomb(twist_length, v.spin, params.torsion, c.torsion_minus_inverse_k, coulomb);
   const V torsion = n * twist_length;
 
   const V force = f_n * n + slide.force;  // N7, Q1

@@ -20,6 +20,14 @@ struct TangentialParams {
   double mu_dynamic = 1.0;  // dynamic Coulomb coefficient
 };
 
+// delta*/d_ij of N1 and its inverse (N3), for the hysteretic law (k1 < k2_hat).
+struct PlasticityRange {
+  double star = 0.0, inverse_star = 0.0;
+  explicit PlasticityRange(const NormalParams& p)
+      : star(p.k2_hat != p.k1 ? p.k2_hat / (p.k2_hat - p.k1) * p.phi_f : 0.0),
+        inverse_star(star != 0.0 ? 1.0 / star : 0.0) {}
+};
+
 // Lever L in K3, K4, Q2, Q3.
 enum class Lever { EffectiveDiameter, HalfEffectiveDiameter };
 // Normal force that scales the Coulomb limits (S3).
@@ -32,6 +40,19 @@ struct ContactParams {
   TangentialParams torsion{20.0, 5e-5, 0.1, 0.1};     // mu_o = mu_r
   Lever lever = Lever::EffectiveDiameter;
   CoulombNormalForce coulomb = CoulombNormalForce::AdhesionCorrected;
+};
+
+// The quotients of the parameters that the law multiplies by. A loop computes them once, not
+// once per batch: a division costs as much as ten multiplications and shares the unit that the
+// law's own divisions and square roots wait for. The same doubles, so the same results.
+struct LawConstants {
+  PlasticityRange range;
+  double sliding_minus_inverse_k, rolling_minus_inverse_k, torsion_minus_inverse_k;  // -1/k_X (S6)
+  explicit LawConstants(const ContactParams& p)
+      : range(p.normal),
+        sliding_minus_inverse_k(-1.0 / p.sliding.k),
+        rolling_minus_inverse_k(-1.0 / p.rolling.k),
+        torsion_minus_inverse_k(-1.0 / p.torsion.k) {}
 };
 
 // Bits of a contact's status word (per pair, written by every kernel).

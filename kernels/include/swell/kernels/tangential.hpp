@@ -46,7 +46,7 @@ struct ModeLanes {
 // S4-S6 on an already integrated spring.
 template <class T>
 SWELL_INLINE ModeLanes<T> spring_dashpot_coulomb(lanes::Vec3<T>& spring, const lanes::Vec3<T>& velocity,
-                                    const TangentialParams& p, const T& coulomb_normal_force) {
+                                    const TangentialParams& p, double minus_inverse_k, const T& coulomb_normal_force) {
   const lanes::Vec3<T> trial = T(-p.k) * spring - T(p.gamma) * velocity;  // S4
   const T trial_sq = lanes::dot(trial, trial);
   const T static_limit = T(p.mu_static) * coulomb_normal_force;  // F_N >= 0: compare squares
@@ -59,7 +59,7 @@ SWELL_INLINE ModeLanes<T> spring_dashpot_coulomb(lanes::Vec3<T>& spring, const l
   const T scale = limit / lanes::sqrt(lanes::select(stick, T(1.0), trial_sq));
   const lanes::Vec3<T> dynamic = trial * scale;
   r.force = lanes::select(stick, trial, dynamic);
-  const lanes::Vec3<T> cut = (dynamic + T(p.gamma) * velocity) * T(-1.0 / p.k);
+  const lanes::Vec3<T> cut = (dynamic + T(p.gamma) * velocity) * T(minus_inverse_k);
   spring = lanes::select(stick, spring, cut);
   return r;
 }
@@ -73,7 +73,7 @@ struct AxialLanes {
 
 template <class T>
 SWELL_INLINE AxialLanes<T> axial_spring_dashpot_coulomb(T& spring, const T& spin, const TangentialParams& p,
-                                                        const T& coulomb_normal_force) {
+                                                        double minus_inverse_k, const T& coulomb_normal_force) {
   const T trial = T(-p.k) * spring - T(p.gamma) * spin;  // S4
   const T static_limit = T(p.mu_static) * coulomb_normal_force;
   const auto stick = trial * trial <= static_limit * static_limit;  // S5
@@ -84,7 +84,7 @@ SWELL_INLINE AxialLanes<T> axial_spring_dashpot_coulomb(T& spring, const T& spin
   const T limit = T(p.mu_dynamic) * coulomb_normal_force;  // S6: the sign of the trial force
   const T dynamic = lanes::select(trial < T(0.0), -limit, limit);
   r.force = lanes::select(stick, trial, dynamic);
-  spring = lanes::select(stick, spring, (dynamic + T(p.gamma) * spin) * T(-1.0 / p.k));
+  spring = lanes::select(stick, spring, (dynamic + T(p.gamma) * spin) * T(minus_inverse_k));
   return r;
 }
 

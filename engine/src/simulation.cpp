@@ -383,14 +383,20 @@ void Simulation::prepare_parts() {
   for (auto& list : touching_)
     if (list.size() < m + kernels::kTouchingListSlack) list.resize(m + kernels::kTouchingListSlack);
   if (part_boundary() < m && part_sums_.size() != 6 * n) part_sums_.assign(6 * n, 0.0);
-  if (kernel_ != KernelKind::Reference && m > n) packed_.resize(kernels::kPackedStride * n);
+  if (uses_packed_copy()) packed_.resize(kernels::kPackedStride * n);
+}
+
+bool Simulation::uses_packed_copy() const {
+  // Packed in the first half step's chunks, from L1, a particle costs about a fifth of what a
+  // pair saves over hardware gathers (bench_step, dilute states with 550 and 664 pairs for 1728
+  // particles: 1.06x and 1.08x faster packed): it pays from about n/5 candidate pairs; the
+  // engine packs from n/4.
+  return kernel_ != KernelKind::Reference && 4 * pairs_.size() > particles_.size();
 }
 
 kernels::ParticleView Simulation::kernel_view() const {
   kernels::ParticleView view = particles_.view();
-  // The packed copy costs about as much per particle as it saves per pair (bench_kernels
-  // BM_PackParticles, bench_step): it pays once there are more candidate pairs than particles.
-  if (kernel_ != KernelKind::Reference && pairs_.size() > particles_.size()) view.packed = packed_.data();
+  if (uses_packed_copy()) view.packed = packed_.data();
   return view;
 }
 

@@ -128,6 +128,7 @@ class Simulation {
   void add_contact_forces(double dt);  // the contact kernel and the ordered sum into F, q
   std::size_t part_boundary() const;   // first pair of the second part (the pair count: one part)
   void prepare_parts();                // sizes the touching lists, part sums and packed copy
+  bool uses_packed_copy() const;       // whether the kernel reads the particles packed (packed.hpp)
   kernels::ParticleView kernel_view() const;  // with the packed copy when the kernel uses it
   // The kernel on part 0 or 1 of the pairs and their ordered sum into F, q (part 0) or
   // part_sums_ (part 1). Returns the part's largest overlap.

@@ -2,7 +2,7 @@
 // A packed copy of what the contact loop reads of each particle, kPackedStride doubles per
 // particle: [x y z a][vx vy vz wx][wy wz 0 0]. A batch of pairs then loads its particles with
 // one aligned 256-bit load per group and transposes them in registers, instead of one hardware
-// gather per field: on the development machine (AMD Zen 4) 20 gathers cost about twice as much
+// gather per field: on the development machine (AMD Zen 5) 20 gathers cost about twice as much
 // as the loads and transposes (docs/benchmarks.md). Values are copied, not computed, so
 // results are bitwise those of the plain arrays.
 #include <cstddef>

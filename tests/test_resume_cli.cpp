@@ -77,6 +77,17 @@ std::vector<std::string> run_args(const std::string& out, const std::string& rat
 
 std::string checkpoint_of(const std::string& out) { return out.substr(0, out.size() - 3) + ".checkpoint.h5"; }
 
+// Runs swell to completion and returns how long it took: the runs below stop a second run of
+// the same case at a moment chosen as a fraction of this, so that the stop falls inside that
+// run however fast the build and the machine are (a fixed delay outlasted the run once the
+// kernels got faster).
+std::chrono::milliseconds timed_run(const std::vector<std::string>& args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Outcome r = run_swell(args);
+  EXPECT_EQ(r.code, 0) << r.err;
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0);
+}
+
 // Waits for the process; returns its exit code, or 128 + signal.
 int wait_for(pid_t pid) {
   int status = 0;
@@ -131,14 +142,17 @@ TEST(Resume, ContinuesInTheSameFileOrANewOneBitwise) {
 // resuming gives the final state of a run that was never killed.
 TEST(Resume, KilledRunResumesToTheSameFinalState) {
   const std::string whole = fresh("whole_kill.h5"), killed = fresh("killed.h5");
-  ASSERT_EQ(run_swell(run_args(whole, "0.75", "0.01")).code, 0);
+  const auto duration = timed_run(run_args(whole, "0.75", "0.01"));
+  ASSERT_FALSE(HasFailure());
   const pid_t pid = spawn_swell(run_args(killed, "0.75", "0.01"));
   ASSERT_GT(pid, 0);
   const std::string checkpoint = checkpoint_of(killed);
   for (int k = 0; k < 2000 && !fs::exists(checkpoint); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   ASSERT_TRUE(fs::exists(checkpoint)) << "no checkpoint within 4 s";
+  // The first checkpoint comes after 1% of the simulated time; the kill within the first half
+  // of the uninterrupted run's wall time leaves room for the machine to be twice as slow now.
   const unsigned seed = std::random_device{}();
-  const int delay_ms = static_cast<int>(std::mt19937(seed)() % 1200);
+  const int delay_ms = static_cast<int>(std::mt19937(seed)() % static_cast<unsigned>(std::max<std::int64_t>(1, duration.count() / 2)));
   std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
   ASSERT_EQ(waitpid(pid, nullptr, WNOHANG), 0) << "the run ended before the kill (delay " << delay_ms << " ms)";
   ASSERT_EQ(kill(pid, SIGKILL), 0);
@@ -166,11 +180,14 @@ class ResumeSignal : public ::testing::TestWithParam<int> {};
 TEST_P(ResumeSignal, StopWritesAFinalCheckpoint) {
   const int sig = GetParam();
   const std::string whole = fresh("whole_signal.h5"), stopped = fresh("stopped" + std::to_string(sig) + ".h5");
-  ASSERT_EQ(run_swell(run_args(whole, "0.75", "0")).code, 0);
+  const auto duration = timed_run(run_args(whole, "0.75", "0"));
+  ASSERT_FALSE(HasFailure());
   // No periodic checkpoint in reach (every 1e3 us): the only one is written at the signal.
   const pid_t pid = spawn_swell(run_args(stopped, "0.75", "1000"));
   ASSERT_GT(pid, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  // A third of the uninterrupted run: well past the start-up (the handlers are installed before
+  // the first step) and well before the end.
+  std::this_thread::sleep_for(duration / 3);
   ASSERT_EQ(waitpid(pid, nullptr, WNOHANG), 0) << "the run ended before the signal";
   ASSERT_EQ(kill(pid, sig), 0);
   ASSERT_EQ(wait_for(pid), 128 + sig);

@@ -511,7 +511,7 @@ void Simulation::step() {
   }
   const bool resync = grow && steps_ % kResyncInterval == 0;
   prepare_parts();
-  const bool pack = kernel_view().packed != nullptr;
+  const bool pack = uses_packed_copy();
   // Threads take whole parts of the pairs (part_boundary): each computes its part and sums it
   // into its own set (F and q, or part_sums_), then the sets are added per particle. The parts
   // depend on the pair count only, so results are bitwise the same for any thread count. One
@@ -562,7 +562,7 @@ void Simulation::step() {
         try {
           rebuild_pairs();
           prepare_parts();
-          if (kernel_view().packed) kernels::pack_particles(p.view(), n, packed_.data());
+          if (uses_packed_copy()) kernels::pack_particles(p.view(), n, packed_.data());
         } catch (...) {
           failure = std::current_exception();
         }

@@ -19,9 +19,9 @@ std::size_t list_touching(const std::uint8_t* flags, std::size_t begin, std::siz
   std::size_t count = 0, q = begin;
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
   // Sixteen flags at a time: their touching bits as a mask, the indices of the set lanes packed
-  // to the front of a vector (vpcompressd into a register, then a plain store: the form that
-  // compresses into memory is slow on AMD Zen 4), and the whole vector stored, the next block
-  // overwriting what is past the count.
+  // to the front of a vector (vpcompressd into a register: the form that compresses into memory
+  // is slow on AMD Zen 4), and the whole vector stored, the next block overwriting what is past
+  // the count.
   const __m512i step = _mm512_set1_epi32(16);
   __m512i index = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(begin)),
                                    _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));

@@ -20,12 +20,15 @@ struct TangentialParams {
   double mu_dynamic = 1.0;  // dynamic Coulomb coefficient
 };
 
-// delta*/d_ij of N1 and its inverse (N3), for the hysteretic law (k1 < k2_hat).
+// delta*/d_ij of N1 and its inverse (N3), for the hysteretic law (k1 < k2_hat); the linear
+// spring (k1 = k2_hat) uses neither, and they are left zero there.
 struct PlasticityRange {
   double star = 0.0, inverse_star = 0.0;
-  explicit PlasticityRange(const NormalParams& p)
-      : star(p.k2_hat != p.k1 ? p.k2_hat / (p.k2_hat - p.k1) * p.phi_f : 0.0),
-        inverse_star(star != 0.0 ? 1.0 / star : 0.0) {}
+  explicit PlasticityRange(const NormalParams& p) {
+    if (p.k2_hat == p.k1) return;
+    star = p.k2_hat / (p.k2_hat - p.k1) * p.phi_f;
+    inverse_star = 1.0 / star;
+  }
 };
 
 // Lever L in K3, K4, Q2, Q3.

@@ -92,6 +92,20 @@ bool same_bits(const V& a, const V& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0);
 }
 
+// A pair list's state, equal bitwise.
+void expect_same_list(const swell::PairList::State& a, const swell::PairList::State& b) {
+  EXPECT_EQ(a.keys, b.keys);
+  EXPECT_EQ(a.first, b.first);
+  EXPECT_EQ(a.second, b.second);
+  EXPECT_TRUE(same_bits(a.x0, b.x0) && same_bits(a.y0, b.y0) &&
+              same_bits(a.z0, b.z0) && same_bits(a.r0, b.r0));
+  EXPECT_EQ(a.skin, b.skin);
+  EXPECT_EQ(a.travel, b.travel);
+  EXPECT_EQ(a.growth, b.growth);
+  EXPECT_EQ(a.r_max0, b.r_max0);
+  EXPECT_EQ(a.builds, b.builds);
+}
+
 // Every array and scalar of two states equal bitwise.
 void expect_same_state(const swell::SimulationState& a, const swell::SimulationState& b) {
   const auto& p = a.particles;
@@ -103,16 +117,8 @@ void expect_same_state(const swell::SimulationState& a, const swell::SimulationS
                  &swell::Particles::mass, &swell::Particles::inv_mass, &swell::Particles::inv_inertia})
     EXPECT_TRUE(same_bits(p.*m, q.*m));
   EXPECT_TRUE(same_bits(p.id, q.id));
-  EXPECT_EQ(a.pairs.keys, b.pairs.keys);
-  EXPECT_EQ(a.pairs.first, b.pairs.first);
-  EXPECT_EQ(a.pairs.second, b.pairs.second);
-  EXPECT_TRUE(same_bits(a.pairs.x0, b.pairs.x0) && same_bits(a.pairs.y0, b.pairs.y0) &&
-              same_bits(a.pairs.z0, b.pairs.z0) && same_bits(a.pairs.r0, b.pairs.r0));
-  EXPECT_EQ(a.pairs.skin, b.pairs.skin);
-  EXPECT_EQ(a.pairs.travel, b.pairs.travel);
-  EXPECT_EQ(a.pairs.growth, b.pairs.growth);
-  EXPECT_EQ(a.pairs.r_max0, b.pairs.r_max0);
-  EXPECT_EQ(a.pairs.builds, b.pairs.builds);
+  expect_same_list(a.pairs, b.pairs);
+  expect_same_list(a.neighbors, b.neighbors);
   for (auto m : {&swell::ContactTable::max_overlap, &swell::ContactTable::slide_x, &swell::ContactTable::slide_y,
                  &swell::ContactTable::slide_z, &swell::ContactTable::roll_x, &swell::ContactTable::roll_y,
                  &swell::ContactTable::roll_z, &swell::ContactTable::twist_x, &swell::ContactTable::twist_y,
@@ -167,6 +173,41 @@ TEST(Checkpoint, StateRoundTripIsBitwise) {
     restored.step();
   }
   expect_same_state(sim.export_state(), restored.export_state());
+}
+
+TEST(Checkpoint, WithoutTheNeighbourListTheRunContinuesBitwise) {
+  // An older build's checkpoint has no /neighbor_list: the pair list stands in for it, which
+  // changes when lists are rebuilt but no bit of the trajectory.
+  swell::Simulation sim = advanced();
+  const std::string path = fresh("one_list.checkpoint.h5");
+  swell::CheckpointRun info = run_info("out.h5");
+  info.runner.samples = 1;
+  info.runner.next_sample = sim.time() + 1.0;
+  swell::write_checkpoint(path, sim, info);
+  {
+    swell::h5::Handle f = swell::h5::open_file_rw(path);
+    ASSERT_GE(H5Ldelete(f.get(), "neighbor_list", H5P_DEFAULT), 0);
+  }
+  const swell::Checkpoint c = swell::read_checkpoint(path);
+  expect_same_list(c.state.neighbors, c.state.pairs);
+  swell::Simulation restored = swell::restore_simulation(c);
+  const std::int64_t builds = restored.neighbor_list_builds();
+  for (int k = 0; k < 2000; ++k) {
+    sim.step();
+    restored.step();
+  }
+  EXPECT_GT(restored.neighbor_list_builds(), builds) << "the stand-in was replaced from cells";
+  const swell::Particles& p = sim.particles();
+  const swell::Particles& q = restored.particles();
+  const std::vector<std::size_t> in_p = p.index_by_id(), in_q = q.index_by_id();
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    ASSERT_EQ(p.x[in_p[k]], q.x[in_q[k]]) << "id " << k;
+    ASSERT_EQ(p.vz[in_p[k]], q.vz[in_q[k]]);
+    ASSERT_EQ(p.wy[in_p[k]], q.wy[in_q[k]]);
+    ASSERT_EQ(p.fx[in_p[k]], q.fx[in_q[k]]);
+  }
+  EXPECT_EQ(sim.sample().pressure, restored.sample().pressure);
+  std::filesystem::remove(path);
 }
 
 TEST(Checkpoint, SplitRunEqualsUninterruptedRunBitwise) {

@@ -472,7 +472,9 @@ TEST(Safety, OverlapBeyondTheLimitIsFoundWhereverThePairIsInTheList) {
     for (std::size_t k = 0; k < 27; ++k) {
       swell::Simulation sim = lattice_at_rest();
       auto& p = sim.mutable_particles();
-      const double s = sim.lattice_spacing(), a = 0.49 * s;  // every bond within the skin, none touching
+      // Every bond touches, well within the limit, so that all 81 are in the pair list (whose
+      // skin is tiny for particles at rest).
+      const double s = sim.lattice_spacing(), a = 0.5001 * s;
       for (std::size_t q = 0; q < p.size(); ++q) p.set_radius(q, a, sim.config().system.density);
       (axis == 0 ? p.x : axis == 1 ? p.y : p.z)[k] += s - 2 * a + 1.2 * a;
       EXPECT_THROW(sim.refresh(), swell::NumericalError) << "particle " << k << ", axis " << axis;

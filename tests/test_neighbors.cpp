@@ -162,6 +162,35 @@ TEST(PairList, NeedsRebuildWhenDisplacementAndGrowthCanCloseTheSkin) {
   EXPECT_TRUE(list.needs_rebuild(p));
 }
 
+TEST(PairList, FilteredListHasExactlyThePairsWithinItsSkinWhileTheWiderSkinCoversIt) {
+  std::mt19937_64 rng(11);
+  swell::Particles p = random_particles(rng, 1500, 1.0, 0.01, 0.04);
+  swell::PairList wide;
+  const double wide_skin = 0.02, skin = 0.004;
+  wide.build(p, 1.0, wide_skin);
+  // Every particle moves by up to 0.2 of the wide skin and grows by 1%: the bounds must leave
+  // more than the narrow skin, and the filtered list must be what a brute-force search finds.
+  std::uniform_real_distribution<double> step(-0.2 * wide_skin / std::sqrt(3.0), 0.2 * wide_skin / std::sqrt(3.0));
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    p.x[k] += step(rng), p.y[k] += step(rng), p.z[k] += step(rng);
+    p.set_radius(k, 1.01 * p.radius[k], 2000.0);
+  }
+  wide.note_step(0.2 * wide_skin, 1.01);
+  EXPECT_LT(wide.skin_left(), wide_skin - 2 * 0.2 * wide_skin);
+  ASSERT_GT(wide.skin_left(), skin);
+  swell::PairList narrow;
+  narrow.filter(wide, p, 1.0, skin);
+  expect_valid_list(narrow, p);
+  const std::set<std::uint64_t> expected = brute_force_pairs(p, 1.0, skin);
+  const std::set<std::uint64_t> found(narrow.keys().begin(), narrow.keys().end());
+  EXPECT_EQ(found, expected);
+  EXPECT_GT(expected.size(), 100u);
+  EXPECT_LT(expected.size(), wide.size()) << "the narrow skin leaves pairs out";
+  EXPECT_EQ(narrow.skin(), skin);
+  EXPECT_FALSE(narrow.needs_rebuild(p));
+  EXPECT_EQ(narrow.skin_left(), skin);
+}
+
 // ---------------------------------------------------------------------------------------------
 // A growing system: no touching pair is ever missing from the list.
 
@@ -213,6 +242,8 @@ TEST_P(GrowingSystem, NoContactIsMissedBetweenRebuilds) {
     max_contacts = std::max(max_contacts, touching);
   }
   EXPECT_GT(sim.pair_list_builds(), 5) << "the skin was exercised";
+  EXPECT_GE(sim.neighbor_list_builds(), 2) << "the neighbour list was rebuilt during the run";
+  EXPECT_GT(sim.pair_list_builds(), sim.neighbor_list_builds()) << "pair lists were filtered from a neighbour list";
   EXPECT_GT(max_contacts, 64) << "dense at the end (Z > 2)";
   EXPECT_DOUBLE_EQ(sim.volume_fraction(), 0.7);
 }
@@ -220,6 +251,39 @@ TEST_P(GrowingSystem, NoContactIsMissedBetweenRebuilds) {
 INSTANTIATE_TEST_SUITE_P(SkinsAndSpeeds, GrowingSystem,
                          ::testing::Values(GrowthCase{0.05, 0.3}, GrowthCase{0.25, 0.3}, GrowthCase{1.0, 0.3},
                                            GrowthCase{0.25, 1e-3}, GrowthCase{0.05, 0.0}));
+
+// The lists decide only which pairs the kernel looks at: pairs apart have zero results and the
+// sums run in pair-key and id order, so the skins (and with them when lists are rebuilt and
+// particles re-ordered) change no bit of the trajectory or of the observables.
+TEST(GrowingSystem, SkinChangesNoBitOfTheRun) {
+  swell::Simulation thin(small_config({"neighbor.skin=0.05"})), thick(small_config({"neighbor.skin=1"}));
+  std::int64_t compared = 0;
+  while (!thin.finished()) {
+    thin.step();
+    thick.step();
+    if (thin.step_count() % 50 != 0 && !thin.finished()) continue;
+    const swell::Sample a = thin.sample(), b = thick.sample();
+    ASSERT_EQ(a.kinetic_energy, b.kinetic_energy) << "step " << thin.step_count();
+    ASSERT_EQ(a.rotational_energy, b.rotational_energy);
+    ASSERT_EQ(a.pressure, b.pressure);
+    ASSERT_EQ(a.stress_kinetic, b.stress_kinetic);
+    ASSERT_EQ(a.contacts, b.contacts);
+    ++compared;
+  }
+  ASSERT_TRUE(thick.finished());
+  EXPECT_GT(thin.neighbor_list_builds(), thick.neighbor_list_builds()) << "the schedules differ";
+  EXPECT_GT(compared, 20);
+  const swell::Particles& p = thin.particles();
+  const swell::Particles& q = thick.particles();
+  const std::vector<std::size_t> in_p = p.index_by_id(), in_q = q.index_by_id();
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const std::size_t u = in_p[k], v = in_q[k];
+    ASSERT_EQ(p.x[u], q.x[v]) << "id " << k;
+    ASSERT_EQ(p.vy[u], q.vy[v]);
+    ASSERT_EQ(p.wz[u], q.wz[v]);
+    ASSERT_EQ(p.radius[u], q.radius[v]);
+  }
+}
 
 // ---------------------------------------------------------------------------------------------
 // History across rebuilds and re-ordering.

@@ -185,12 +185,14 @@ TEST(StateFile, FinalStateLoadsBackWithItsContactHistory) {
   const Particles& a = original.particles();
   const Particles& b = loaded.particles();
   ASSERT_EQ(a.size(), b.size());
+  // Particle by particle, by id: the order in memory is each simulation's own.
+  const std::vector<std::size_t> in_a = a.index_by_id(), in_b = b.index_by_id();
   for (std::size_t k = 0; k < a.size(); ++k) {
-    EXPECT_EQ(a.id[k], b.id[k]);
-    EXPECT_EQ(a.x[k], b.x[k]);
-    EXPECT_EQ(a.vz[k], b.vz[k]);
-    EXPECT_EQ(a.wy[k], b.wy[k]);
-    EXPECT_EQ(a.radius[k], b.radius[k]);
+    const std::size_t u = in_a[k], v = in_b[k];
+    EXPECT_EQ(a.x[u], b.x[v]);
+    EXPECT_EQ(a.vz[u], b.vz[v]);
+    EXPECT_EQ(a.wy[u], b.wy[v]);
+    EXPECT_EQ(a.radius[u], b.radius[v]);
   }
   EXPECT_EQ(loaded.volume_fraction(), loaded.actual_volume_fraction());
   EXPECT_EQ(loaded.time(), original.time());

@@ -87,6 +87,22 @@ void fsync_path(const std::string& path, int flags) {
   if (rc != 0) throw std::system_error(err, std::generic_category(), "fsync " + path);
 }
 
+void write_pair_list(hid_t f, const char* name, const PairList::State& list) {
+  h5::Handle g = h5::create_group(f, name);
+  h5::write_checksummed(g.get(), "first", integers(list.first));
+  h5::write_checksummed(g.get(), "second", integers(list.second));
+  h5::write_checksummed(g.get(), "key", integers(list.keys));  // < 2^63: ids are < 2^31
+  h5::write_checksummed(g.get(), "x0", list.x0);
+  h5::write_checksummed(g.get(), "y0", list.y0);
+  h5::write_checksummed(g.get(), "z0", list.z0);
+  h5::write_checksummed(g.get(), "r0", list.r0);
+  h5::write_attribute(g.get(), "skin", list.skin);
+  h5::write_attribute(g.get(), "travel", list.travel);
+  h5::write_attribute(g.get(), "growth", list.growth);
+  h5::write_attribute(g.get(), "r_max0", list.r_max0);
+  h5::write_attribute(g.get(), "builds", static_cast<std::int64_t>(list.builds));
+}
+
 void write_contents(const std::string& path, const SimulationState& s, const Config& config,
                     const CheckpointRun& run) {
   h5::Handle file = h5::create_checksummed_file(path);
@@ -123,21 +139,8 @@ void write_contents(const std::string& path, const SimulationState& s, const Con
     h5::write_checksummed(g.get(), "id", integers(s.particles.id));
     for (const auto& [name, array] : particle_arrays(s.particles)) h5::write_checksummed(g.get(), name, doubles(*array));
   }
-  {
-    h5::Handle g = h5::create_group(f, "pair_list");
-    h5::write_checksummed(g.get(), "first", integers(s.pairs.first));
-    h5::write_checksummed(g.get(), "second", integers(s.pairs.second));
-    h5::write_checksummed(g.get(), "key", integers(s.pairs.keys));  // < 2^63: ids are < 2^31
-    h5::write_checksummed(g.get(), "x0", s.pairs.x0);
-    h5::write_checksummed(g.get(), "y0", s.pairs.y0);
-    h5::write_checksummed(g.get(), "z0", s.pairs.z0);
-    h5::write_checksummed(g.get(), "r0", s.pairs.r0);
-    h5::write_attribute(g.get(), "skin", s.pairs.skin);
-    h5::write_attribute(g.get(), "travel", s.pairs.travel);
-    h5::write_attribute(g.get(), "growth", s.pairs.growth);
-    h5::write_attribute(g.get(), "r_max0", s.pairs.r_max0);
-    h5::write_attribute(g.get(), "builds", static_cast<std::int64_t>(s.pairs.builds));
-  }
+  write_pair_list(f, "pair_list", s.pairs);
+  write_pair_list(f, "neighbor_list", s.neighbors);
   {
     h5::Handle g = h5::create_group(f, "history");
     h5::write_attribute(g.get(), "keyed_apart", std::int64_t{s.history_keyed_apart ? 1 : 0});
@@ -239,10 +242,51 @@ class Reader {
   }
 
   Checkpoint read() const;
+  // A pair list's state, checked against the particles' ids.
+  PairList::State pair_list(hid_t f, const std::string& name, const aligned_vector<std::int32_t>& id) const;
 
  private:
   std::string path_;
 };
+
+PairList::State Reader::pair_list(hid_t f, const std::string& name, const aligned_vector<std::int32_t>& id) const {
+  PairList::State list;
+  const auto n = static_cast<std::int64_t>(id.size());
+  {
+    h5::Handle g = group(f, name);
+    const hid_t h = g.get();
+    const auto keys = ints(h, name, "key", -1);
+    const auto m = static_cast<std::int64_t>(keys.size());
+    const auto first = ints(h, name, "first", m);
+    const auto second = ints(h, name, "second", m);
+    for (std::size_t q = 0; q < keys.size(); ++q) {
+      require(first[q] >= 0 && first[q] < n && second[q] >= 0 && second[q] < n,
+              fmt::format("/{}: pair {} indexes particles {} and {}, outside 0..{}", name, q, first[q], second[q], n - 1));
+      const auto id_i = id[static_cast<std::size_t>(first[q])], id_j = id[static_cast<std::size_t>(second[q])];
+      require(id_i < id_j && keys[q] == static_cast<std::int64_t>(pair_key(id_i, id_j)),
+              fmt::format("/{}: key of pair {} does not match its particles' ids", name, q));
+      require(q == 0 || keys[q - 1] < keys[q], fmt::format("/{}/key is not strictly increasing at {}", name, q));
+    }
+    list.keys.assign(keys.begin(), keys.end());
+    list.first.assign(first.begin(), first.end());
+    list.second.assign(second.begin(), second.end());
+    list.x0 = reals(h, name, "x0", n);
+    list.y0 = reals(h, name, "y0", n);
+    list.z0 = reals(h, name, "z0", n);
+    list.r0 = reals(h, name, "r0", n);
+    for (std::size_t k = 0; k < list.r0.size(); ++k)
+      require(list.r0[k] > 0.0, fmt::format("/{}/r0[{}] = {} is not positive", name, k, list.r0[k]));
+    list.skin = attr_double(h, name, "skin");
+    list.travel = attr_double(h, name, "travel");
+    list.growth = attr_double(h, name, "growth");
+    list.r_max0 = attr_double(h, name, "r_max0");
+    list.builds = attr_int(h, name, "builds");
+    require(list.skin > 0.0 && list.travel >= 0.0 && list.growth >= 1.0 && list.r_max0 > 0.0 &&
+                list.builds >= 1,
+            fmt::format("/{}: skin {}, travel {}, growth {}, r_max0 {}, builds {} are out of range", name, list.skin, list.travel, list.growth, list.r_max0, list.builds));
+  }
+  return list;
+}
 
 Checkpoint Reader::read() const {
   require(std::filesystem::is_regular_file(path_), "no such file");
@@ -322,42 +366,11 @@ Checkpoint Reader::read() const {
     positive(s.particles.inv_mass, "/particles/inv_mass");
     positive(s.particles.inv_inertia, "/particles/inv_inertia");
   }
-  std::int64_t m = 0;
-  {
-    h5::Handle g = group(f, "pair_list");
-    const hid_t h = g.get();
-    const auto keys = ints(h, "pair_list", "key", -1);
-    m = static_cast<std::int64_t>(keys.size());
-    const auto first = ints(h, "pair_list", "first", m);
-    const auto second = ints(h, "pair_list", "second", m);
-    const auto& id = s.particles.id;
-    for (std::size_t q = 0; q < keys.size(); ++q) {
-      require(first[q] >= 0 && first[q] < n && second[q] >= 0 && second[q] < n,
-              fmt::format("/pair_list: pair {} indexes particles {} and {}, outside 0..{}", q, first[q], second[q], n - 1));
-      const auto id_i = id[static_cast<std::size_t>(first[q])], id_j = id[static_cast<std::size_t>(second[q])];
-      require(id_i < id_j && keys[q] == static_cast<std::int64_t>(pair_key(id_i, id_j)),
-              fmt::format("/pair_list: key of pair {} does not match its particles' ids", q));
-      require(q == 0 || keys[q - 1] < keys[q], fmt::format("/pair_list/key is not strictly increasing at {}", q));
-    }
-    s.pairs.keys.assign(keys.begin(), keys.end());
-    s.pairs.first.assign(first.begin(), first.end());
-    s.pairs.second.assign(second.begin(), second.end());
-    s.pairs.x0 = reals(h, "pair_list", "x0", n);
-    s.pairs.y0 = reals(h, "pair_list", "y0", n);
-    s.pairs.z0 = reals(h, "pair_list", "z0", n);
-    s.pairs.r0 = reals(h, "pair_list", "r0", n);
-    for (std::size_t k = 0; k < s.pairs.r0.size(); ++k)
-      require(s.pairs.r0[k] > 0.0, fmt::format("/pair_list/r0[{}] = {} is not positive", k, s.pairs.r0[k]));
-    s.pairs.skin = attr_double(h, "pair_list", "skin");
-    s.pairs.travel = attr_double(h, "pair_list", "travel");
-    s.pairs.growth = attr_double(h, "pair_list", "growth");
-    s.pairs.r_max0 = attr_double(h, "pair_list", "r_max0");
-    s.pairs.builds = attr_int(h, "pair_list", "builds");
-    require(s.pairs.skin > 0.0 && s.pairs.travel >= 0.0 && s.pairs.growth >= 1.0 && s.pairs.r_max0 > 0.0 &&
-                s.pairs.builds >= 1,
-            fmt::format("/pair_list: skin {}, travel {}, growth {}, r_max0 {}, builds {} are out of range",
-                        s.pairs.skin, s.pairs.travel, s.pairs.growth, s.pairs.r_max0, s.pairs.builds));
-  }
+  s.pairs = pair_list(f, "pair_list", s.particles.id);
+  // A checkpoint of a build with one list: the pair list serves as the neighbour list (its own
+  // skin bounds it), so the next pair-list rebuild finds the neighbours from cells.
+  s.neighbors = h5::exists(f, "neighbor_list") ? pair_list(f, "neighbor_list", s.particles.id) : s.pairs;
+  const auto m = static_cast<std::int64_t>(s.pairs.keys.size());
   {
     h5::Handle g = group(f, "history");
     const hid_t h = g.get();

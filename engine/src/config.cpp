@@ -163,10 +163,11 @@ const std::vector<Field>& fields() {
     // 0.1: the whole default run took 230 s against 254 s at 0.25, run side by side (1267
     // pair-list builds against 509: a build costs 0.15-1 ms, the candidates apart cost every
     // step); 0.05 was no better (207 s against 209 s, side by side, a later build). The
-    // trajectory does not depend on the skin, bit for bit (docs/benchmarks.md).
+    // trajectory does not depend on the skin, bit for bit (docs/benchmarks.md). Since the sixth
+    // session the kernels run on a pair list filtered from this list with a thinner skin.
     t.push_back(real("neighbor", "skin", "largest radius",
-                     "pair-list skin, in units of the current largest radius (widened while particles are fast, so "
-                     "that a list lasts ~100 steps; at most 1)",
+                     "neighbour-list skin, in units of the current largest radius (widened while particles are fast, "
+                     "so that a list lasts ~100 steps; at most 1); the pair list the kernels run on is filtered from it",
                      [](Config& c) -> double& { return c.neighbor.skin; }, constant(0.1),
                      Range{0.0, 4.0, true, false}));
     t.push_back(real("safety", "max_overlap", "smaller radius",

@@ -16,7 +16,6 @@ struct Candidate {
 void PairList::build(const Particles& p, double box_length, double skin) {
   const std::size_t n = p.size();
   const double r_max = n ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0;
-  skin_ = skin;
   cells_.build(p.x.data(), p.y.data(), p.z.data(), n, box_length, 2.0 * r_max + skin);
   std::vector<Candidate> found;
   found.reserve(4 * n);
@@ -70,11 +69,45 @@ void PairList::build(const Particles& p, double box_length, double skin) {
     i_[k] = found[k].i;
     j_[k] = found[k].j;
   }
+  remember_build(p, skin);
+}
+
+void PairList::filter(const PairList& wider, const Particles& p, double box_length, double skin) {
+  const std::size_t m = wider.size();
+  key_.resize(m);
+  i_.resize(m);
+  j_.resize(m);
+  const double inv_box = 1.0 / box_length;
+  const double* __restrict x = p.x.data();
+  const double* __restrict y = p.y.data();
+  const double* __restrict z = p.z.data();
+  const double* __restrict r = p.radius.data();
+  std::size_t kept = 0;
+  for (std::size_t q = 0; q < m; ++q) {
+    const auto a = static_cast<std::size_t>(wider.i_[q]), b = static_cast<std::size_t>(wider.j_[q]);
+    double dx = x[a] - x[b], dy = y[a] - y[b], dz = z[a] - z[b];
+    dx -= box_length * std::nearbyint(dx * inv_box);
+    dy -= box_length * std::nearbyint(dy * inv_box);
+    dz -= box_length * std::nearbyint(dz * inv_box);
+    const double reach = r[a] + r[b] + skin;
+    key_[kept] = wider.key_[q];
+    i_[kept] = wider.i_[q];
+    j_[kept] = wider.j_[q];
+    kept += dx * dx + dy * dy + dz * dz < reach * reach ? 1 : 0;
+  }
+  key_.resize(kept);
+  i_.resize(kept);
+  j_.resize(kept);
+  remember_build(p, skin);
+}
+
+void PairList::remember_build(const Particles& p, double skin) {
+  skin_ = skin;
   x0_.assign(p.x.begin(), p.x.end());
   y0_.assign(p.y.begin(), p.y.end());
   z0_.assign(p.z.begin(), p.z.end());
   r0_.assign(p.radius.begin(), p.radius.end());
-  r_max0_ = r_max;
+  r_max0_ = p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0;
   travel_ = 0.0;
   growth_ = 1.0;
   ++builds_;

@@ -38,6 +38,12 @@ void Particles::set_radius(std::size_t k, double r, double density) {
   inv_inertia[k] = 1.0 / (0.4 * mass[k] * r * r);
 }
 
+std::vector<std::size_t> Particles::index_by_id() const {
+  std::vector<std::size_t> index(size());
+  for (std::size_t k = 0; k < size(); ++k) index[static_cast<std::size_t>(id[k])] = k;
+  return index;
+}
+
 void Particles::resync_inverses() { resync_inverses(0, size()); }
 
 void Particles::resync_inverses(std::size_t begin, std::size_t end) {

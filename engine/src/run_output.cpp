@@ -225,17 +225,20 @@ void RunOutput::finish(const Simulation& sim, const Sample& last, const std::str
     h5::Handle pg = h5::create_group(fin.get(), "particles");
     std::vector<std::int64_t> id(n);
     std::vector<double> pos(3 * n), unwrapped(3 * n), vel(3 * n), ang(3 * n), radius(n), mass(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      id[k] = p.id[k];
+    // In id order, whatever the order in memory (which depends on when the lists were rebuilt).
+    const std::vector<std::size_t> by_id = p.index_by_id();
+    for (std::size_t u = 0; u < n; ++u) {
+      const std::size_t k = by_id[u];
+      id[u] = p.id[k];
       const double xyz[3] = {p.x[k], p.y[k], p.z[k]};
       for (int c = 0; c < 3; ++c) {
-        unwrapped[3 * k + c] = xyz[c];
-        pos[3 * k + c] = xyz[c] - L * std::floor(xyz[c] / L);
+        unwrapped[3 * u + c] = xyz[c];
+        pos[3 * u + c] = xyz[c] - L * std::floor(xyz[c] / L);
       }
-      vel[3 * k] = p.vx[k], vel[3 * k + 1] = p.vy[k], vel[3 * k + 2] = p.vz[k];
-      ang[3 * k] = p.wx[k], ang[3 * k + 1] = p.wy[k], ang[3 * k + 2] = p.wz[k];
-      radius[k] = p.radius[k];
-      mass[k] = p.mass[k];
+      vel[3 * u] = p.vx[k], vel[3 * u + 1] = p.vy[k], vel[3 * u + 2] = p.vz[k];
+      ang[3 * u] = p.wx[k], ang[3 * u + 1] = p.wy[k], ang[3 * u + 2] = p.wz[k];
+      radius[u] = p.radius[k];
+      mass[u] = p.mass[k];
     }
     const hid_t g = pg.get();
     h5::write_dataset(g, "id", id, n);
@@ -290,6 +293,7 @@ void RunOutput::finish(const Simulation& sim, const Sample& last, const std::str
     h5::write_attribute(s.get(), "wall_time", wall_seconds);
     h5::write_attribute(s.get(), "samples", static_cast<std::int64_t>(samples_));
     h5::write_attribute(s.get(), "pair_list_builds", static_cast<std::int64_t>(sim.pair_list_builds()));
+    h5::write_attribute(s.get(), "neighbor_list_builds", static_cast<std::int64_t>(sim.neighbor_list_builds()));
     h5::write_attribute(s.get(), "volume_fraction", last.volume_fraction);
     h5::write_attribute(s.get(), "void_ratio", last.void_ratio);
     h5::write_attribute(s.get(), "pressure", last.pressure);

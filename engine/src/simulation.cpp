@@ -59,7 +59,7 @@ Simulation::Simulation(Config config, KernelKind kernel) : config_(std::move(con
   initialize_lattice();
   initialize_velocities();
   phase_ = config_.disorder.duration > 0.0 ? Phase::Mixing : Phase::Growth;
-  rebuild_pairs();
+  rebuild_pairs(true);
   compute_forces(0.0);
 }
 
@@ -123,22 +123,33 @@ void Simulation::replace_history(const std::vector<std::uint64_t>& keys, const C
   history_keyed_apart_ = true;
 }
 
-void Simulation::rebuild_pairs() {
-  const std::vector<std::uint64_t> old_keys = pairs_.keys();
+void Simulation::rebuild_pairs(bool from_cells) {
+  old_keys_.assign(pairs_.keys().begin(), pairs_.keys().end());
   const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
-  // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
-  // particle are close in memory. Ids, history and results follow by key.
-  if (steps_ >= next_reorder_step_) {
-    CellList cells;
-    cells.build(particles_.x.data(), particles_.y.data(), particles_.z.data(), particles_.size(),
-                config_.system.box_length, 2.0 * r_max * (1.0 + config_.neighbor.skin));
-    particles_.permute(cells.order());
-    next_reorder_step_ = steps_ + kReorderInterval;
-    ++reorders_;
+  const double box = config_.system.box_length;
+  // The pair list is filtered from the neighbour list (a wider skin, found with cells), which is
+  // rebuilt first when what is left of its skin no longer covers the pair list's: every pair
+  // outside it is still farther apart than skin_left(), so the filtered list misses none.
+  const double skin = pair_skin(r_max);
+  if (from_cells || neighbors_.builds() == 0 || neighbors_.skin_left() * (1.0 - 1e-9) < skin) {
+    // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
+    // particle are close in memory. Ids, history and results follow by key.
+    if (steps_ >= next_reorder_step_) {
+      CellList cells;
+      cells.build(particles_.x.data(), particles_.y.data(), particles_.z.data(), particles_.size(), box,
+                  2.0 * r_max * (1.0 + config_.neighbor.skin));
+      particles_.permute(cells.order());
+      next_reorder_step_ = steps_ + kReorderInterval;
+      ++reorders_;
+    }
+    neighbors_.build(particles_, box, build_skin(r_max));
   }
-  pairs_.build(particles_, config_.system.box_length, build_skin(r_max));
-  history_ = history_.merged(history_keyed_apart_ ? history_keys_ : old_keys, pairs_.keys());
-  results_ = results_.merged(old_keys, pairs_.keys());
+  pairs_.filter(neighbors_, particles_, box, std::min(skin, neighbors_.skin()));
+  // Into the spare tables, whose storage is kept: the pair list is filtered every ~50 steps.
+  spare_history_.merge_from(history_, history_keyed_apart_ ? history_keys_ : old_keys_, pairs_.keys());
+  spare_results_.merge_from(results_, old_keys_, pairs_.keys());
+  std::swap(history_, spare_history_);
+  std::swap(results_, spare_results_);
   if (history_keyed_apart_) forget_zeroed_pairs();  // the rows came from elsewhere
   history_keys_.clear();
   history_keyed_apart_ = false;
@@ -158,6 +169,20 @@ double Simulation::build_skin(double r_max) const {
   for (std::size_t k = 0; k < p.size(); ++k) v2 = std::max(v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);
   const double wide = 2.0 * static_cast<double>(kListSteps) * std::sqrt(v2) * next_dt();
   return std::max(config_.neighbor.skin * r_max, std::min(wide, r_max));
+}
+
+double Simulation::pair_skin(double r_max) const {
+  // What the pairs can close in kPairListSteps steps at the current largest speed and growth
+  // rate: most candidates of a loose packing are a few percent of a radius apart, and each
+  // costs the kernel its positions and an apart test every step. Filtering costs about as much
+  // as one step's apart tests. A floor keeps a still packing from filtering every step.
+  const Particles& p = particles_;
+  double v2 = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) v2 = std::max(v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);
+  const double dt = next_dt();
+  const double growth = phase_ == Phase::Growth ? std::expm1(config_.growth.rate * dt) : 0.0;
+  const double per_step = 2.0 * (std::sqrt(v2) * dt + r_max * growth);
+  return std::max(static_cast<double>(kPairListSteps) * per_step, 1e-2 * config_.neighbor.skin * r_max);
 }
 
 bool Simulation::damping_on() const {
@@ -560,7 +585,8 @@ void Simulation::step() {
 #pragma omp single
       {
         try {
-          rebuild_pairs();
+          neighbors_.note_step(my_travel, factor);
+          rebuild_pairs(false);
           prepare_parts();
           if (uses_packed_copy()) kernels::pack_particles(p.view(), n, packed_.data());
         } catch (...) {
@@ -582,7 +608,10 @@ void Simulation::step() {
     body(0, 1);
   }
   if (failure) std::rethrow_exception(failure);
-  if (!stale) pairs_.note_step(travel, factor);
+  if (!stale) {
+    pairs_.note_step(travel, factor);
+    neighbors_.note_step(travel, factor);
+  }
   if (!within_limit(largest_of, config_.safety.max_overlap * smallest)) {
     try {
       check_overlaps();  // throws, unless each pair is within its own smaller radius's limit
@@ -609,8 +638,10 @@ void Simulation::step() {
 }
 
 double Simulation::actual_volume_fraction() const {
+  // In id order: the last growth factor is taken from this sum, and the particles' order in
+  // memory depends on when the lists were rebuilt.
   double sum = 0.0;
-  for (double r : particles_.radius) sum += r * r * r;
+  for (std::size_t k : particles_.index_by_id()) sum += particles_.radius[k] * particles_.radius[k] * particles_.radius[k];
   return 4.0 / 3.0 * kPi * sum / std::pow(config_.system.box_length, 3);
 }
 
@@ -620,7 +651,7 @@ void Simulation::adopt_state(double time, Phase phase) {
   volume_fraction_ = actual_volume_fraction();
   min_radius_ = *std::min_element(particles_.radius.begin(), particles_.radius.end());
   next_reorder_step_ = steps_;  // a state from elsewhere has no locality yet
-  rebuild_pairs();
+  rebuild_pairs(true);
   // Forces for the first half kick, from the stored state; the stored history must not be
   // advanced by this evaluation (a kernel call integrates and may cut the springs).
   const ContactTable stored = history_;
@@ -629,14 +660,14 @@ void Simulation::adopt_state(double time, Phase phase) {
 }
 
 void Simulation::refresh() {
-  rebuild_pairs();
+  rebuild_pairs(true);
   compute_forces(0.0);
 }
 
 void Simulation::reorder(const std::vector<std::int32_t>& order) {
   particles_.permute(order);
   next_reorder_step_ = steps_ + kReorderInterval;  // the caller's order, not the cells'
-  rebuild_pairs();
+  rebuild_pairs(true);
 }
 
 Sample Simulation::sample() const {
@@ -649,8 +680,10 @@ Sample Simulation::sample() const {
   s.step = steps_;
   s.phase = phase_;
   s.dt = dt_ > 0.0 ? dt_ : next_dt();
+  // Sums over the particles in id order, so that they do not depend on the memory order.
+  const std::vector<std::size_t> by_id = p.index_by_id();
   double sum_r = 0, m_total = 0, mvx = 0, mvy = 0, mvz = 0;
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t k : by_id) {
     sum_r += p.radius[k];
     m_total += p.mass[k];
     mvx += p.mass[k] * p.vx[k];
@@ -664,7 +697,7 @@ Sample Simulation::sample() const {
   const double spacing = lattice_spacing();
   const auto side = config_.system.n_per_side;
   double disp_sq = 0;
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t k : by_id) {
     const double u[3] = {p.vx[k] - mean_v[0], p.vy[k] - mean_v[1], p.vz[k] - mean_v[2]};
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) s.stress_kinetic[static_cast<std::size_t>(3 * a + b)] += p.mass[k] * u[a] * u[b];

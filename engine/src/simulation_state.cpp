@@ -12,6 +12,7 @@ SimulationState Simulation::export_state() const {
   SimulationState s;
   s.particles = particles_;
   s.pairs = pairs_.export_state();
+  s.neighbors = neighbors_.export_state();
   s.history = history_;
   s.results = results_;
   s.history_keys = history_keys_;
@@ -53,11 +54,16 @@ Simulation::Simulation(Config config, KernelKind kernel, SimulationState&& s)
   require(s.pairs.first.size() == m && s.pairs.second.size() == m, "pair arrays differ in length");
   require(s.pairs.x0.size() == n && s.pairs.y0.size() == n && s.pairs.z0.size() == n && s.pairs.r0.size() == n,
           "pair-list build positions do not match the particle count");
+  const auto& w = s.neighbors;
+  require(w.first.size() == w.keys.size() && w.second.size() == w.keys.size(), "neighbour arrays differ in length");
+  require(w.x0.size() == n && w.y0.size() == n && w.z0.size() == n && w.r0.size() == n,
+          "neighbour-list build positions do not match the particle count");
   require(s.results.flags.size() == m && s.results.fx.size() == m, "pair results do not match the pair list");
   const std::size_t rows = s.history_keyed_apart ? s.history_keys.size() : m;
   require(s.history.size() == rows, "history rows do not match their keys");
   particles_ = std::move(s.particles);
   pairs_.import_state(s.pairs, config_.system.box_length);
+  neighbors_.import_state(s.neighbors, config_.system.box_length);
   history_ = std::move(s.history);
   results_ = std::move(s.results);
   history_keys_ = std::move(s.history_keys);

@@ -22,6 +22,10 @@ struct ContactTable {
   // Rows for new_keys, carrying over the rows of old_keys that appear in both (keys sorted).
   ContactTable merged(const std::vector<std::uint64_t>& old_keys,
                       const std::vector<std::uint64_t>& new_keys) const;
+  // The same into *this (whose rows are all overwritten, its storage kept): no allocation once
+  // the arrays are large enough, for the frequent pair-list filtering.
+  void merge_from(const ContactTable& old, const std::vector<std::uint64_t>& old_keys,
+                  const std::vector<std::uint64_t>& new_keys);
 };
 
 // Per-pair results of the contact kernel, parallel to the pair list.
@@ -33,6 +37,8 @@ struct PairResults {
   // Rows for new_keys, carrying over the rows of old_keys that appear in both (keys sorted).
   PairResults merged(const std::vector<std::uint64_t>& old_keys,
                      const std::vector<std::uint64_t>& new_keys) const;
+  void merge_from(const PairResults& old, const std::vector<std::uint64_t>& old_keys,
+                  const std::vector<std::uint64_t>& new_keys);  // as ContactTable::merge_from
 };
 
 }  // namespace swell

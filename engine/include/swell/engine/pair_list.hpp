@@ -33,6 +33,9 @@ class PairList {
   // Finds every pair with minimum-image distance < a_i + a_j + skin. Remembers positions and
   // radii for the rebuild test.
   void build(const Particles& particles, double box_length, double skin);
+  // The pairs of `wider` now within a_i + a_j + skin: a subsequence, so sorted by key as well.
+  // Complete (every pair within the skin) while skin <= wider.skin_left(). No cell list.
+  void filter(const PairList& wider, const Particles& particles, double box_length, double skin);
   // True when some pair outside the list may have come into contact: twice the largest
   // displacement plus twice the largest radius increase reaches the skin.
   bool needs_rebuild(const Particles& particles) const;
@@ -46,14 +49,21 @@ class PairList {
   // increase). It is never false while needs_rebuild() is true: the travel bound is at least
   // every displacement; the margin covers the round-off of the position updates.
   bool stale() const { return bounds().stale_after(0.0, 1.0); }
+  // How much of the skin the bounds have not closed: every pair outside the list is still
+  // farther apart than this (negative when stale).
+  double skin_left() const { return skin_ - bounds().closing(0.0, 1.0); }
   // The bounds noted so far, as a value: threads that decide on a rebuild test a copy taken
   // before the step, which the rebuild by one of them cannot change under the others.
   struct Bounds {
     double travel, growth, r_max0, skin;
     // Whether note_step(max_travel, growth_factor) would make the list stale.
     bool stale_after(double max_travel, double growth_factor) const {
+      return closing(max_travel, growth_factor) >= skin;
+    }
+    // The bound on how much any gap closed since the build, after note_step(max_travel, growth_factor).
+    double closing(double max_travel, double growth_factor) const {
       const double t = travel + max_travel, g = growth * growth_factor;
-      return 2.0 * t * (1.0 + 1e-9) + 2.0 * r_max0 * (g - 1.0) * (1.0 + 1e-9) >= skin;
+      return 2.0 * t * (1.0 + 1e-9) + 2.0 * r_max0 * (g - 1.0) * (1.0 + 1e-9);
     }
   };
   Bounds bounds() const { return {travel_, growth_, r_max0_, skin_}; }
@@ -68,6 +78,7 @@ class PairList {
   std::int64_t builds() const { return builds_; }
 
  private:
+  void remember_build(const Particles& particles, double skin);  // positions, radii and bounds reset
   CellList cells_;
   aligned_vector<std::int32_t> i_, j_;
   std::vector<std::uint64_t> key_;

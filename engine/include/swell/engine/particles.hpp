@@ -25,6 +25,9 @@ struct Particles {
   kernels::ParticleView view() const;
   // new[k] = old[order[k]] for every array.
   void permute(const std::vector<std::int32_t>& order);
+  // The index of each id (ids are 0..n-1): sums over the particles in this order do not depend
+  // on how they are ordered in memory.
+  std::vector<std::size_t> index_by_id() const;
   // Sets radius, mass and inverse inertia of particle k from its radius (model.md section 0).
   void set_radius(std::size_t k, double r, double density);
   // inv_mass = 1 / mass and inv_inertia from mass and radius, for every particle (the time step

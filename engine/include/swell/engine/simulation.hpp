@@ -34,6 +34,7 @@ const char* kernel_name(KernelKind kind);
 struct SimulationState {
   Particles particles;
   PairList::State pairs;
+  PairList::State neighbors;
   ContactTable history;                    // parallel to pairs, or to history_keys when keyed apart
   PairResults results;                     // parallel to pairs
   std::vector<std::uint64_t> history_keys;  // keys of history rows while history_keyed_apart
@@ -81,7 +82,9 @@ class Simulation {
   const ContactTable& history() const { return history_; }
   const PairResults& pair_results() const { return results_; }
   double lattice_spacing() const;
-  std::int64_t pair_list_builds() const { return pairs_.builds(); }
+  std::int64_t pair_list_builds() const { return pairs_.builds(); }  // filtered from the neighbour list
+  std::int64_t neighbor_list_builds() const { return neighbors_.builds(); }  // from cells
+  const PairList& neighbors() const { return neighbors_; }
   std::int64_t reorders() const { return reorders_; }
   // Particles are re-ordered by cell at a pair-list rebuild when at least this many steps
   // passed since the last re-ordering (rebuilds come every ~100 steps early in a run).
@@ -118,12 +121,16 @@ class Simulation {
   Simulation(Config config, KernelKind kernel, SimulationState&& state);  // from_state
   void initialize_lattice();  // G1
   void initialize_velocities();  // G2
-  void rebuild_pairs();
+  // The pair list from the neighbour list, which is rebuilt from cells first when from_cells,
+  // when a re-ordering is due, or when what is left of its skin does not cover the pair list's.
+  void rebuild_pairs(bool from_cells);
   // Clears kApartZeroed on every pair, for history or results that did not come from a contact
   // loop (a state from elsewhere, rows replaced by key, a caller's writes).
   void forget_zeroed_pairs();
   double build_skin(double r_max) const;  // neighbor.skin r_max, or wider while particles are fast
-  static constexpr std::int64_t kListSteps = 100;  // the steps a pair list should last at least
+  static constexpr std::int64_t kListSteps = 100;  // the steps a neighbour list should last at least
+  double pair_skin(double r_max) const;  // the pair list's skin: what kPairListSteps steps can close
+  static constexpr std::int64_t kPairListSteps = 50;
   void compute_forces(double dt);      // B1/B2 from the current velocities, then contacts
   void add_contact_forces(double dt);  // the contact kernel and the ordered sum into F, q
   std::size_t part_boundary() const;   // first pair of the second part (the pair count: one part)
@@ -143,9 +150,13 @@ class Simulation {
   static constexpr int kParts = 2;
   std::size_t split_pairs_ = kSplitPairs;
   Particles particles_;
-  PairList pairs_;
+  PairList neighbors_;  // pairs within build_skin(), from cells; the pair list is filtered from it
+  PairList pairs_;      // pairs within pair_skin(): the kernel's candidates
   ContactTable history_;
   PairResults results_;
+  ContactTable spare_history_;  // the storage rebuild_pairs() merges into, then swaps in
+  PairResults spare_results_;
+  std::vector<std::uint64_t> old_keys_;  // rebuild_pairs()'s copy of the keys before the rebuild
   aligned_vector<double> packed_;  // the kernel's packed copy of the particles, refilled every step
   std::array<std::vector<std::int32_t>, kParts> touching_;  // each part's pairs in contact, in pair order
   aligned_vector<double> part_sums_;  // the second part's F and q sums: fx, fy, fz, tx, ty, tz, n each

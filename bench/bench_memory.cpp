@@ -1,5 +1,5 @@
 // Peak memory per particle: builds the packing of a state file tiled copies^3 times, takes
-// 20 steps, and prints the process's peak resident set divided by N, the wall time per
+// 20 steps and one more rebuild of the lists, and prints the process's peak resident set divided by N, the wall time per
 // particle-step of those steps (one thread), and the pressure (a finite figure is the check that
 // the steps ran without trouble).
 // Run: build/bench/bench_memory bench/peers/states/dense.h5 4
@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     for (int s = 0; s < kSteps; ++s) big->step();
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // A second rebuild from cells: the pair list's merges then have both their tables at full
+    // size, as in a long run (the first rebuild leaves the spare one empty).
+    big->refresh();
     n = big->particles().size();
     const Sample sample = big->sample();
     contacts = static_cast<double>(sample.contacts);

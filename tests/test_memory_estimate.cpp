@@ -46,7 +46,7 @@ TEST(MemoryEstimate, ParsesByteSizes) {
 // The figures measured by bench_memory (docs/benchmarks.md, "Large systems"): peak RSS of the
 // nu = 0.64 packing tiled to N = 1.728e6. The estimate must not be below what was measured.
 TEST(MemoryEstimate, IsAboveTheMeasuredPeakAndLinearInN) {
-  constexpr double kMeasuredPeakAt1728000 = 2310.4 * 1024 * 1024;
+  constexpr double kMeasuredPeakAt1728000 = 3138.0 * 1024 * 1024;
   EXPECT_GT(swell::estimated_run_bytes(with_n(120)), kMeasuredPeakAt1728000);
   // ... but not so far above that it refuses what the machine can run: N = 1e6 fits in 8 GiB.
   EXPECT_LT(swell::estimated_run_bytes(with_n(100)), 8.0 * 1024 * 1024 * 1024);

@@ -12,12 +12,13 @@ namespace swell {
 namespace {
 
 // Measured (docs/benchmarks.md, "Large systems"; build/bench/bench_memory dense.h5 COPIES): the
-// peak resident set of 20 steps of the nu = 0.64 packing, first pair-list build included, is
-// 2310 MiB at N = 1.728e6, 1402 bytes per particle; the process itself is about 13 MiB. The
+// peak resident set of 20 steps of the nu = 0.64 packing and one more rebuild of the lists is
+// 3138 MiB at N = 1.728e6, 1904 bytes per particle (the sixth session's two lists and spare
+// merge tables; 1402 bytes with one list); the process itself is about 13 MiB. The
 // margin of 1.5 covers the ~15% more candidate pairs at nu = 0.75, allocator slack and the
 // output's buffers; the fixed part covers thread stacks and the HDF5 and OpenMP runtimes.
 constexpr double kProcessBytes = 64.0 * 1024 * 1024;
-constexpr double kBytesPerParticle = 1.5 * 1402;
+constexpr double kBytesPerParticle = 1.5 * 1904;
 
 std::optional<double> meminfo_available() {
   std::ifstream in("/proc/meminfo");

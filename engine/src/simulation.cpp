@@ -173,9 +173,10 @@ double Simulation::build_skin(double r_max) const {
 
 double Simulation::pair_skin(double r_max) const {
   // What the pairs can close in kPairListSteps steps at the current largest speed and growth
-  // rate: most candidates of a loose packing are a few percent of a radius apart, and each
-  // costs the kernel its positions and an apart test every step. Filtering costs about as much
-  // as one step's apart tests. A floor keeps a still packing from filtering every step.
+  // rate. Many candidates of a loose packing are within a thousandth of a radius of touching,
+  // and each costs the kernel its positions and an apart test, or a lane of the law, every
+  // step; a filter costs a distance test per neighbour and the merges. A floor keeps a still
+  // packing from filtering every step (docs/benchmarks.md, "Sixth session").
   const Particles& p = particles_;
   double v2 = 0.0;
   for (std::size_t k = 0; k < p.size(); ++k) v2 = std::max(v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);

@@ -84,10 +84,9 @@ class Simulation {
   double lattice_spacing() const;
   std::int64_t pair_list_builds() const { return pairs_.builds(); }  // filtered from the neighbour list
   std::int64_t neighbor_list_builds() const { return neighbors_.builds(); }  // from cells
-  const PairList& neighbors() const { return neighbors_; }
   std::int64_t reorders() const { return reorders_; }
-  // Particles are re-ordered by cell at a pair-list rebuild when at least this many steps
-  // passed since the last re-ordering (rebuilds come every ~100 steps early in a run).
+  // Particles are re-ordered by cell at a neighbour-list build when at least this many steps
+  // passed since the last re-ordering (builds come every ~100 steps early in a run).
   static constexpr std::int64_t kReorderInterval = 1000;
   // Steps between exact recomputations of the inverse masses, which growth steps scale.
   static constexpr std::int64_t kResyncInterval = 256;
@@ -121,8 +120,9 @@ class Simulation {
   Simulation(Config config, KernelKind kernel, SimulationState&& state);  // from_state
   void initialize_lattice();  // G1
   void initialize_velocities();  // G2
-  // The pair list from the neighbour list, which is rebuilt from cells first when from_cells,
-  // when a re-ordering is due, or when what is left of its skin does not cover the pair list's.
+  // The pair list from the neighbour list, which is rebuilt from cells first when from_cells or
+  // when what is left of its skin does not cover the pair list's (and the particles re-ordered
+  // then, if kReorderInterval steps passed).
   void rebuild_pairs(bool from_cells);
   // Clears kApartZeroed on every pair, for history or results that did not come from a contact
   // loop (a state from elsewhere, rows replaced by key, a caller's writes).

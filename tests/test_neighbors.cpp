@@ -396,7 +396,8 @@ TEST(ContactHistory, MergeCarriesRowsOfCommonKeysOnly) {
   }
   const std::vector<std::uint64_t> new_keys = {pair_key(0, 2), pair_key(0, 5), pair_key(1, 2), pair_key(7, 9),
                                                pair_key(8, 9)};
-  const swell::ContactTable merged = old.merged(old_keys, new_keys);
+  swell::ContactTable merged;
+  merged.merge_from(old, old_keys, new_keys);
   ASSERT_EQ(merged.size(), 5u);
   const double expected_max[5] = {0.0, 2.0, 0.0, 4.0, 0.0};
   for (std::size_t q = 0; q < 5; ++q) {

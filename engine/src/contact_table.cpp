@@ -27,13 +27,6 @@ kernels::HistoryView ContactTable::view() {
           roll_y.data(),      roll_z.data(),  twist_x.data(), twist_y.data(), twist_z.data()};
 }
 
-ContactTable ContactTable::merged(const std::vector<std::uint64_t>& old_keys,
-                                  const std::vector<std::uint64_t>& new_keys) const {
-  ContactTable out;
-  out.merge_from(*this, old_keys, new_keys);
-  return out;
-}
-
 void ContactTable::merge_from(const ContactTable& old, const std::vector<std::uint64_t>& old_keys,
                               const std::vector<std::uint64_t>& new_keys) {
   for (auto* a : {&max_overlap, &slide_x, &slide_y, &slide_z, &roll_x, &roll_y, &roll_z, &twist_x, &twist_y,
@@ -56,13 +49,6 @@ void PairResults::resize(std::size_t n) {
 kernels::PairResultView PairResults::view() {
   return {fx.data(), fy.data(), fz.data(), tix.data(), tiy.data(), tiz.data(), tjx.data(),
           tjy.data(), tjz.data(), normal_force.data(), overlap.data(), flags.data()};
-}
-
-PairResults PairResults::merged(const std::vector<std::uint64_t>& old_keys,
-                                const std::vector<std::uint64_t>& new_keys) const {
-  PairResults out;
-  out.merge_from(*this, old_keys, new_keys);
-  return out;
 }
 
 void PairResults::merge_from(const PairResults& old, const std::vector<std::uint64_t>& old_keys,

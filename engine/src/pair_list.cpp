@@ -11,6 +11,17 @@ struct Candidate {
   std::uint64_t key;
   std::int32_t i, j;
 };
+
+// Whether particles a and b are closer than a_a + a_b + skin (minimum image): the one test of
+// build() and filter(), so that a filtered list keeps exactly what a build would find.
+bool within_reach(const Particles& p, std::size_t a, std::size_t b, double box_length, double inv_box, double skin) {
+  auto wrap = [&](double d) { return d - box_length * std::nearbyint(d * inv_box); };
+  const double dx = wrap(p.x[a] - p.x[b]);
+  const double dy = wrap(p.y[a] - p.y[b]);
+  const double dz = wrap(p.z[a] - p.z[b]);
+  const double reach = p.radius[a] + p.radius[b] + skin;
+  return dx * dx + dy * dy + dz * dz < reach * reach;
+}
 }  // namespace
 
 void PairList::build(const Particles& p, double box_length, double skin) {
@@ -20,14 +31,9 @@ void PairList::build(const Particles& p, double box_length, double skin) {
   std::vector<Candidate> found;
   found.reserve(4 * n);
   const double inv_box = 1.0 / box_length;
-  auto wrap = [&](double d) { return d - box_length * std::nearbyint(d * inv_box); };
   auto consider = [&](std::int32_t a, std::int32_t b) {
     const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
-    const double dx = wrap(p.x[ua] - p.x[ub]);
-    const double dy = wrap(p.y[ua] - p.y[ub]);
-    const double dz = wrap(p.z[ua] - p.z[ub]);
-    const double reach = p.radius[ua] + p.radius[ub] + skin;
-    if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
+    if (!within_reach(p, ua, ub, box_length, inv_box, skin)) return;
     if (p.id[ua] > p.id[ub]) std::swap(a, b);
     found.push_back({pair_key(p.id[static_cast<std::size_t>(a)], p.id[static_cast<std::size_t>(b)]), a, b});
   };
@@ -78,22 +84,13 @@ void PairList::filter(const PairList& wider, const Particles& p, double box_leng
   i_.resize(m);
   j_.resize(m);
   const double inv_box = 1.0 / box_length;
-  const double* __restrict x = p.x.data();
-  const double* __restrict y = p.y.data();
-  const double* __restrict z = p.z.data();
-  const double* __restrict r = p.radius.data();
   std::size_t kept = 0;
   for (std::size_t q = 0; q < m; ++q) {
     const auto a = static_cast<std::size_t>(wider.i_[q]), b = static_cast<std::size_t>(wider.j_[q]);
-    double dx = x[a] - x[b], dy = y[a] - y[b], dz = z[a] - z[b];
-    dx -= box_length * std::nearbyint(dx * inv_box);
-    dy -= box_length * std::nearbyint(dy * inv_box);
-    dz -= box_length * std::nearbyint(dz * inv_box);
-    const double reach = r[a] + r[b] + skin;
     key_[kept] = wider.key_[q];
     i_[kept] = wider.i_[q];
     j_[kept] = wider.j_[q];
-    kept += dx * dx + dy * dy + dz * dz < reach * reach ? 1 : 0;
+    kept += within_reach(p, a, b, box_length, inv_box, skin) ? 1 : 0;
   }
   key_.resize(kept);
   i_.resize(kept);

@@ -130,7 +130,8 @@ void Simulation::rebuild_pairs(bool from_cells) {
   // The pair list is filtered from the neighbour list (a wider skin, found with cells), which is
   // rebuilt first when what is left of its skin no longer covers the pair list's: every pair
   // outside it is still farther apart than skin_left(), so the filtered list misses none.
-  const double skin = pair_skin(r_max);
+  const double speed = largest_speed();  // the largest is the same in any order
+  const double skin = pair_skin(r_max, speed);
   if (from_cells || neighbors_.builds() == 0 || neighbors_.skin_left() * (1.0 - 1e-9) < skin) {
     // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
     // particle are close in memory. Ids, history and results follow by key.
@@ -142,7 +143,7 @@ void Simulation::rebuild_pairs(bool from_cells) {
       next_reorder_step_ = steps_ + kReorderInterval;
       ++reorders_;
     }
-    neighbors_.build(particles_, box, build_skin(r_max));
+    neighbors_.build(particles_, box, build_skin(r_max, speed));
   }
   pairs_.filter(neighbors_, particles_, box, std::min(skin, neighbors_.skin()));
   // Into the spare tables, whose storage is kept: the pair list is filtered every ~50 steps.
@@ -159,30 +160,31 @@ void Simulation::forget_zeroed_pairs() {
   for (auto& f : results_.flags) f = static_cast<std::uint8_t>(f & ~kernels::kApartZeroed);
 }
 
-double Simulation::build_skin(double r_max) const {
+double Simulation::largest_speed() const {
+  const Particles& p = particles_;
+  double v2 = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) v2 = std::max(v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);
+  return std::sqrt(v2);
+}
+
+double Simulation::build_skin(double r_max, double speed) const {
   // The configured skin, widened while the particles are fast so that the list lasts about
   // kListSteps steps: at the start (u_mix = 0.1) a skin of 0.1 radii lasts ~16 steps and a
   // rebuild costs ~10 steps. Capped at one radius. A function of the state only, and the
   // trajectory does not depend on the skin, so results stay deterministic and unchanged.
-  const Particles& p = particles_;
-  double v2 = 0.0;
-  for (std::size_t k = 0; k < p.size(); ++k) v2 = std::max(v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);
-  const double wide = 2.0 * static_cast<double>(kListSteps) * std::sqrt(v2) * next_dt();
+  const double wide = 2.0 * static_cast<double>(kListSteps) * speed * next_dt();
   return std::max(config_.neighbor.skin * r_max, std::min(wide, r_max));
 }
 
-double Simulation::pair_skin(double r_max) const {
+double Simulation::pair_skin(double r_max, double speed) const {
   // What the pairs can close in kPairListSteps steps at the current largest speed and growth
   // rate. Many candidates of a loose packing are within a thousandth of a radius of touching,
   // and each costs the kernel its positions and an apart test, or a lane of the law, every
   // step; a filter costs a distance test per neighbour and the merges. A floor keeps a still
   // packing from filtering every step (docs/benchmarks.md, "Sixth session").
-  const Particles& p = particles_;
-  double v2 = 0.0;
-  for (std::size_t k = 0; k < p.size(); ++k) v2 = std::max(v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k] + p.vz[k] * p.vz[k]);
   const double dt = next_dt();
   const double growth = phase_ == Phase::Growth ? std::expm1(config_.growth.rate * dt) : 0.0;
-  const double per_step = 2.0 * (std::sqrt(v2) * dt + r_max * growth);
+  const double per_step = 2.0 * (speed * dt + r_max * growth);
   return std::max(static_cast<double>(kPairListSteps) * per_step, 1e-2 * config_.neighbor.skin * r_max);
 }
 

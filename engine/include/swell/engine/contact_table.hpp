@@ -19,11 +19,9 @@ struct ContactTable {
   std::size_t size() const { return max_overlap.size(); }
   void resize(std::size_t n);  // new rows are zero
   kernels::HistoryView view();
-  // Rows for new_keys, carrying over the rows of old_keys that appear in both (keys sorted).
-  ContactTable merged(const std::vector<std::uint64_t>& old_keys,
-                      const std::vector<std::uint64_t>& new_keys) const;
-  // The same into *this (whose rows are all overwritten, its storage kept): no allocation once
-  // the arrays are large enough, for the frequent pair-list filtering.
+  // Rows for new_keys into *this, carrying over the rows of `old` (keyed by old_keys) whose key
+  // appears in both, zero elsewhere (keys sorted). Every row is overwritten and the storage
+  // kept: no allocation once the arrays are large enough, for the frequent pair-list filtering.
   void merge_from(const ContactTable& old, const std::vector<std::uint64_t>& old_keys,
                   const std::vector<std::uint64_t>& new_keys);
 };
@@ -34,9 +32,6 @@ struct PairResults {
   aligned_vector<std::uint8_t> flags;
   void resize(std::size_t n);
   kernels::PairResultView view();
-  // Rows for new_keys, carrying over the rows of old_keys that appear in both (keys sorted).
-  PairResults merged(const std::vector<std::uint64_t>& old_keys,
-                     const std::vector<std::uint64_t>& new_keys) const;
   void merge_from(const PairResults& old, const std::vector<std::uint64_t>& old_keys,
                   const std::vector<std::uint64_t>& new_keys);  // as ContactTable::merge_from
 };

@@ -127,9 +127,10 @@ class Simulation {
   // Clears kApartZeroed on every pair, for history or results that did not come from a contact
   // loop (a state from elsewhere, rows replaced by key, a caller's writes).
   void forget_zeroed_pairs();
-  double build_skin(double r_max) const;  // neighbor.skin r_max, or wider while particles are fast
+  double largest_speed() const;
+  double build_skin(double r_max, double speed) const;  // neighbor.skin r_max, or wider while particles are fast
   static constexpr std::int64_t kListSteps = 100;  // the steps a neighbour list should last at least
-  double pair_skin(double r_max) const;  // the pair list's skin: what kPairListSteps steps can close
+  double pair_skin(double r_max, double speed) const;  // the pair list's skin: what kPairListSteps steps can close
   static constexpr std::int64_t kPairListSteps = 50;
   void compute_forces(double dt);      // B1/B2 from the current velocities, then contacts
   void add_contact_forces(double dt);  // the contact kernel and the ordered sum into F, q

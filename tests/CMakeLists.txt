@@ -1,9 +1,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# swell_test(NAME LABEL SOURCES...): one GoogleTest program, its tests registered with a label.
+# swell_test(NAME LABEL [THREADED] SOURCES...): one GoogleTest program, its tests registered with
+# a label. THREADED: tests that run several OpenMP threads per step of a small system, so that a
+# step is mostly synchronisation; each runs with no other test beside it (RUN_SERIAL) and with
+# sleeping rather than spinning waits (OMP_WAIT_POLICY=PASSIVE), so that a waiting thread never
+# holds the core its partner needs. Neither changes a result, only the time.
 function(swell_test name label)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(arg "THREADED" "" "" ${ARGN})
+  add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE swell::engine swell::kernels GTest::gmock GTest::gtest GTest::gtest_main
     swell_warnings)
   target_compile_definitions(${name} PRIVATE
@@ -12,7 +17,12 @@ function(swell_test name label)
   if(TARGET swell)
     target_compile_definitions(${name} PRIVATE SWELL_BINARY="$<TARGET_FILE:swell>")
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT 1800 DISCOVERY_TIMEOUT 60)
+  if(arg_THREADED)
+    gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT 1800 RUN_SERIAL TRUE
+      ENVIRONMENT OMP_WAIT_POLICY=PASSIVE DISCOVERY_TIMEOUT 60)
+  else()
+    gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT 1800 DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 swell_test(test_contact_law physics test_contact_law.cpp)
@@ -25,6 +35,7 @@ swell_test(test_output unit test_output.cpp)
 swell_test(test_cli unit test_cli.cpp)
 swell_test(test_long_run long test_long_run.cpp)
 swell_test(test_simd_kernels physics test_simd_kernels.cpp)
+swell_test(test_threads physics THREADED test_threads.cpp)
 swell_test(test_fit unit test_fit.cpp)
 target_link_libraries(test_fit PRIVATE swell_fit)
 swell_test(test_sweep unit test_sweep.cpp)

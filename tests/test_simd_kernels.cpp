@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <random>
 #include <vector>
 
@@ -235,56 +234,6 @@ TEST(SimdKernel, DensePackingTrajectoryFollowsTheReference) {
   EXPECT_LE(std::abs(a.pressure - b.pressure), std::max(1e-12 * std::abs(a.pressure), 100.0 * std::abs(a.pressure - u.pressure)));
   std::printf("dense trajectory: simd-reference %.3g, 1-ulp perturbation %.3g (radius %.3g), p %.6g Z %.3f ekin %.3g\n",
               simd_diff, ulp_diff, radius, a.pressure, a.coordination, a.kinetic_energy);
-}
-
-// Positions, a velocity, an angular velocity and a torque component of every particle, bit for bit.
-void expect_bitwise_same(const Particles& a, const Particles& b) {
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    for (auto field : {&Particles::x, &Particles::vy, &Particles::wz, &Particles::tz})
-      ASSERT_EQ(std::memcmp(&(a.*field)[k], &(b.*field)[k], sizeof(double)), 0) << k;
-  }
-}
-
-TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
-  const Config c = parse_config("", {"system.n_per_side=6", "system.box_length=0.0125", "growth.rate=0.5",
-                                     "growth.target_volume_fraction=0.62", "sliding.mu=0.3"});
-  Simulation one(c), two(c);
-  // Split every pair list in two parts (the default splits only from kSplitPairs pairs, more
-  // than this packing has), so that every step runs on two threads.
-  one.set_split_pairs(0);
-  two.set_split_pairs(0);
-  one.set_threads(1);
-  two.set_threads(2);
-  while (!one.finished()) {
-    one.step();
-    two.step();
-  }
-  ASSERT_TRUE(two.finished());
-  ASSERT_GT(one.sample().coordination, 4.0);
-  expect_bitwise_same(one.particles(), two.particles());
-  const Sample sa = one.sample(), sb = two.sample();
-  EXPECT_EQ(std::memcmp(&sa.pressure, &sb.pressure, sizeof(double)), 0);
-  EXPECT_EQ(sa.contacts, sb.contacts);
-}
-
-TEST(Threads, SplitRunContinuedFromItsExportedStateIsBitwiseTheSame) {
-  // The second part's sums are zero between steps, so the exported state (what a checkpoint
-  // holds) is all a split run needs to continue: on two threads, restored after half the run,
-  // continued on one thread, it must end bitwise where the uninterrupted run ends.
-  const Config c = parse_config("", {"system.n_per_side=6", "system.box_length=0.0125", "growth.rate=0.5",
-                                     "growth.target_volume_fraction=0.62", "sliding.mu=0.3"});
-  Simulation whole(c), first(c);
-  for (Simulation* s : {&whole, &first}) s->set_split_pairs(0), s->set_threads(2);
-  while (first.volume_fraction() < 0.45) first.step();
-  Simulation rest = Simulation::from_state(c, first.kernel(), first.export_state());
-  rest.set_split_pairs(0);
-  rest.set_threads(1);
-  while (!whole.finished()) whole.step();
-  while (!rest.finished()) rest.step();
-  ASSERT_EQ(whole.step_count(), rest.step_count());
-  ASSERT_GT(whole.sample().coordination, 4.0);
-  expect_bitwise_same(whole.particles(), rest.particles());
 }
 
 TEST(SimdKernel, SparseBatchesAreDeferredAndGiveEachPairItsOwnBits) {

@@ -11,10 +11,10 @@ bash "$root/tools/build.sh"
 labels="${SWELL_TEST_LABELS:-unit|physics}"
 ctest --test-dir "$root/build" -L "$labels" -j"$(nproc)" --output-on-failure --timeout 1800
 if [[ -n "${CI:-}" && "${SWELL_CI_SANITIZE:-1}" != 0 ]]; then
-  # The subset: the unit and physics tests except the two longest trajectory comparisons (10^4
-  # dense steps each, over 16 min under ASan; the same code runs in the other tests), plus the
-  # fuzzers' short runs (docs/robustness.md, "Sanitizers", has the timing).
+  # The subset: the unit and physics tests except the longest trajectory comparison (10^4 dense
+  # steps, over 12 min under ASan; the same code runs in the other tests), plus the fuzzers'
+  # short runs (docs/robustness.md, "Sanitizers", has the timing).
   SWELL_SANITIZE_LABELS='unit|physics' \
-  SWELL_SANITIZE_EXCLUDE="${SWELL_SANITIZE_EXCLUDE:-SimdKernel.DensePackingTrajectoryFollowsTheReference|Threads.OneAndTwoThreadsGiveBitwiseIdenticalRuns}" \
+  SWELL_SANITIZE_EXCLUDE="${SWELL_SANITIZE_EXCLUDE:-SimdKernel.DensePackingTrajectoryFollowsTheReference}" \
     bash "$root/tools/run-sanitized-tests.sh" --fuzz
 fi

@@ -1,0 +1,85 @@
+// Threads: results bitwise the same for one and two threads. Each step of these runs forks two
+// threads for a packing of 216 particles, so a step costs mostly its synchronisation. Run two
+// at once on two cores (ctest -j2), with libgomp's spinning waits, they exceeded CI's 30-min
+// timeout at 204k steps per run (20-50 s here); they now grow four times faster and run alone
+// with sleeping waits (THREADED in CMakeLists.txt).
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "swell/engine/config.hpp"
+#include "swell/engine/simulation.hpp"
+
+using namespace swell;
+
+namespace {
+
+// N = 216 grown fast to nu = 0.62: 50,909 steps (swell run with these settings), Z about 5.5.
+Config small_fast_growth() {
+  return parse_config("", {"system.n_per_side=6", "system.box_length=0.0125", "growth.rate=2.0",
+                           "growth.target_volume_fraction=0.62", "sliding.mu=0.3"});
+}
+
+// Ten times the steps the run takes: a run that does not finish fails instead of timing out.
+constexpr std::int64_t kStepCap = 509090;
+
+void run_to_end(Simulation& s) {
+  while (!s.finished()) {
+    ASSERT_LT(s.step_count(), kStepCap) << "the run does not finish";
+    s.step();
+  }
+}
+
+// Positions, a velocity, an angular velocity and a torque component of every particle, bit for bit.
+void expect_bitwise_same(const Particles& a, const Particles& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    for (auto field : {&Particles::x, &Particles::vy, &Particles::wz, &Particles::tz})
+      ASSERT_EQ(std::memcmp(&(a.*field)[k], &(b.*field)[k], sizeof(double)), 0) << k;
+  }
+}
+
+}  // namespace
+
+TEST(Threads, OneAndTwoThreadsGiveBitwiseIdenticalRuns) {
+  const Config c = small_fast_growth();
+  Simulation one(c), two(c);
+  // Split every pair list in two parts (the default splits only from kSplitPairs pairs, more
+  // than this packing has), so that every step with pairs runs on two threads.
+  one.set_split_pairs(0);
+  two.set_split_pairs(0);
+  one.set_threads(1);
+  two.set_threads(2);
+  while (!one.finished()) {
+    ASSERT_LT(one.step_count(), kStepCap) << "the run does not finish";
+    one.step();
+    two.step();
+  }
+  ASSERT_TRUE(two.finished());
+  ASSERT_GT(one.sample().coordination, 4.0);
+  expect_bitwise_same(one.particles(), two.particles());
+  const Sample sa = one.sample(), sb = two.sample();
+  EXPECT_EQ(std::memcmp(&sa.pressure, &sb.pressure, sizeof(double)), 0);
+  EXPECT_EQ(sa.contacts, sb.contacts);
+}
+
+TEST(Threads, SplitRunContinuedFromItsExportedStateIsBitwiseTheSame) {
+  // The second part's sums are zero between steps, so the exported state (what a checkpoint
+  // holds) is all a split run needs to continue: on two threads, restored after half the run,
+  // continued on one thread, it must end bitwise where the uninterrupted run ends.
+  const Config c = small_fast_growth();
+  Simulation whole(c), first(c);
+  for (Simulation* s : {&whole, &first}) s->set_split_pairs(0), s->set_threads(2);
+  while (first.volume_fraction() < 0.45) {
+    ASSERT_LT(first.step_count(), kStepCap) << "the run does not reach nu = 0.45";
+    first.step();
+  }
+  Simulation rest = Simulation::from_state(c, first.kernel(), first.export_state());
+  rest.set_split_pairs(0);
+  rest.set_threads(1);
+  run_to_end(whole);
+  run_to_end(rest);
+  ASSERT_EQ(whole.step_count(), rest.step_count());
+  ASSERT_GT(whole.sample().coordination, 4.0);
+  expect_bitwise_same(whole.particles(), rest.particles());
+}

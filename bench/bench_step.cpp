@@ -25,6 +25,14 @@ using swell::bench::tiled;
 
 namespace {
 
+// Steps as a run takes them: in batches of 256 (each an iteration count of 256), with the
+// kicks fused between the steps of a batch, as the runner's Simulation::advance does between
+// two looks at the progress clock. Times are per step.
+void run_steps(benchmark::State& state, Simulation& sim) {
+  constexpr benchmark::IterationCount kBatch = 256;
+  while (state.KeepRunningBatch(kBatch)) sim.advance(kBatch);
+}
+
 Simulation& dilute(KernelKind kernel) {
   static std::map<int, std::unique_ptr<Simulation>> sims;
   auto& s = sims[static_cast<int>(kernel)];
@@ -38,7 +46,7 @@ Simulation& dilute(KernelKind kernel) {
 void BM_StepDilute(benchmark::State& state) {
   const auto kernel = static_cast<KernelKind>(state.range(0));
   Simulation sim = dilute(kernel);  // a copy: every repetition starts from the same state
-  for (auto _ : state) sim.step();
+  run_steps(state, sim);
   state.SetLabel(kernel_name(kernel));
   state.counters["contacts"] = static_cast<double>(sim.sample().contacts);
   state.counters["pairs"] = static_cast<double>(sim.pairs().size());
@@ -50,7 +58,7 @@ void BM_StepState(benchmark::State& state, std::string path, KernelKind kernel, 
   if (!cached) cached = from_state(path, kernel);
   Simulation sim = *cached;
   sim.set_threads(threads);
-  for (auto _ : state) sim.step();
+  run_steps(state, sim);
   state.SetLabel(std::filesystem::path(path).stem().string() + " " + kernel_name(kernel));
   const Sample s = sim.sample();
   state.counters["N"] = static_cast<double>(sim.particles().size());
@@ -66,7 +74,7 @@ void BM_StepScaling(benchmark::State& state, std::string path, int copies, int t
   if (!cached) cached = tiled(*from_state(path, KernelKind::Simd), copies);
   Simulation sim = *cached;
   sim.set_threads(threads);
-  for (auto _ : state) sim.step();
+  run_steps(state, sim);
   const auto n = static_cast<double>(sim.particles().size());
   state.counters["N"] = n;
   state.counters["ns/particle-step"] =

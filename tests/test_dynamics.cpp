@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <set>
 #include <string>
@@ -492,3 +494,107 @@ TEST(Safety, OverlapBeyondTheLimitIsFoundWhereverThePairIsInTheList) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Fused kicks: Simulation::advance takes the steps step() takes, bit for bit.
+
+// Every per-particle array that a step reads or writes, bit for bit (same memory order: both
+// runs rebuild and re-order at the same steps).
+void expect_bitwise_same_particles(const swell::Simulation& a, const swell::Simulation& b) {
+  const swell::Particles& p = a.particles();
+  const swell::Particles& q = b.particles();
+  ASSERT_EQ(p.size(), q.size());
+  for (auto field : {&swell::Particles::x, &swell::Particles::y, &swell::Particles::z, &swell::Particles::vx,
+                     &swell::Particles::vy, &swell::Particles::vz, &swell::Particles::wx, &swell::Particles::wy,
+                     &swell::Particles::wz, &swell::Particles::fx, &swell::Particles::fy, &swell::Particles::fz,
+                     &swell::Particles::tx, &swell::Particles::ty, &swell::Particles::tz,
+                     &swell::Particles::radius, &swell::Particles::inv_mass, &swell::Particles::inv_inertia})
+    for (std::size_t k = 0; k < p.size(); ++k)
+      ASSERT_EQ(std::memcmp(&(p.*field)[k], &(q.*field)[k], sizeof(double)), 0) << "particle " << k;
+  for (std::size_t k = 0; k < p.size(); ++k) ASSERT_EQ(p.id[k], q.id[k]);
+}
+
+// Mixing, growth and relaxation, so that advance() meets both phase ends.
+swell::Config three_phases() {
+  return config_with(small_system(), {"growth.target_volume_fraction=0.6", "disorder.speed=0.3",
+                                      "disorder.duration=0.003", "relaxation.duration=0.003"});
+}
+
+TEST(Advance, FusedKicksGiveTheStepsOfStepBitForBit) {
+  // One thread with one part, and two threads with every pair list split in two (the deferred
+  // kick then still adds the second part's sums at the end of each step).
+  for (const int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    swell::Simulation single(three_phases()), fused(three_phases());
+    for (swell::Simulation* s : {&single, &fused}) {
+      s->set_threads(threads);
+      if (threads == 2) s->set_split_pairs(0);
+    }
+    int chunks = 0, phase_ends = 0;
+    std::int64_t contacts = 0;
+    while (!fused.finished()) {
+      const swell::Phase before = fused.phase();
+      fused.advance(97);
+      ++chunks;
+      phase_ends += fused.phase() != before ? 1 : 0;
+      // A chunk ends after 97 steps or with the step that ends a phase.
+      while (single.step_count() < fused.step_count()) {
+        ASSERT_EQ(single.phase(), before) << "advance() went past the end of a phase";
+        single.step();
+      }
+      ASSERT_EQ(single.phase(), fused.phase());
+      expect_bitwise_same_particles(single, fused);
+      expect_same_sample(single.sample(), fused.sample());
+      contacts = std::max(contacts, fused.sample().contacts);
+      if (HasFailure()) return;
+    }
+    EXPECT_TRUE(single.finished());
+    EXPECT_EQ(phase_ends, 3) << "mixing, growth and relaxation each ended a chunk";
+    EXPECT_GT(chunks, 20);
+    EXPECT_GT(contacts, 30) << "the comparison covered contacts";
+  }
+}
+
+TEST(Advance, StopsAfterTheStepThatReachesTheTimeOrSeesTheStopFlag) {
+  swell::Simulation sim(three_phases());
+  sim.advance(40);
+  EXPECT_EQ(sim.step_count(), 40);
+  const double until = sim.time() + 10.5 * sim.next_dt();
+  sim.advance(1000, until);
+  EXPECT_GE(sim.time(), until);
+  EXPECT_LT(sim.time() - sim.dt(), until) << "one step too many";
+  std::atomic<int> stop{15};
+  const std::int64_t steps = sim.step_count();
+  sim.advance(1000, std::numeric_limits<double>::infinity(), &stop);
+  EXPECT_EQ(sim.step_count(), steps + 1);
+  sim.advance(0);
+  EXPECT_EQ(sim.step_count(), steps + 2) << "at least one step";
+}
+
+TEST(Advance, NonFiniteVelocityFailsAtTheSameStepWithTheSameMessage) {
+  // A velocity made NaN between steps (the check of a fused kick comes with the next step's
+  // first half): advance() must fail where step() fails, naming the same step and particle.
+  swell::Simulation base(three_phases());
+  while (base.phase() == swell::Phase::Mixing) base.advance(1000);
+  base.advance(300);
+  ASSERT_EQ(base.phase(), swell::Phase::Growth);
+  const std::size_t k = 17;
+  base.mutable_particles().vy[k] = std::numeric_limits<double>::quiet_NaN();
+  const std::string expected = "step " + std::to_string(base.step_count() + 1) + ": particle " +
+                               std::to_string(base.particles().id[k]) + " has a non-finite position or velocity";
+  auto message = [](auto&& run) -> std::string {
+    try {
+      run();
+    } catch (const swell::NumericalError& e) {
+      return e.what();
+    }
+    return "no NumericalError";
+  };
+  swell::Simulation single = base, fused = base;
+  const std::string by_step = message([&] {
+    for (int s = 0; s < 10; ++s) single.step();
+  });
+  const std::string by_advance = message([&] { fused.advance(10); });
+  EXPECT_THAT(by_step, ::testing::HasSubstr(expected));
+  EXPECT_EQ(by_advance, by_step);
+}

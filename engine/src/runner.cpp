@@ -1,5 +1,6 @@
 #include "swell/engine/runner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -14,6 +15,8 @@ class CheckpointWriteError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+// Steps between looks at the wall clock for a progress line.
+constexpr std::int64_t kProgressSteps = 256;
 }  // namespace
 
 double estimated_steps_left(const Simulation& sim) {
@@ -75,7 +78,12 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
   try {
     while (!sim.finished()) {
       const Phase before = sim.phase();
-      sim.step();
+      // Up to the next step after which something below may be due: the steps in between
+      // run with their kicks fused (Simulation::advance), the same steps as one at a time.
+      const std::int64_t to_progress = kProgressSteps - sim.step_count() % kProgressSteps;
+      sim.advance(to_progress, checkpoint_interval > 0.0 ? std::min(state.next_sample, state.next_checkpoint)
+                                                         : state.next_sample,
+                  options.stop_signal);
       const bool phase_ended = sim.phase() != before;
       const int signal = options.stop_signal ? options.stop_signal->load(std::memory_order_relaxed) : 0;
       const bool due = sim.time() >= state.next_sample || phase_ended;
@@ -101,7 +109,7 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
         result.message = "stopped by signal " + std::to_string(signal);
         break;
       }
-      if ((sim.step_count() & 255) == 0 && options.on_progress) {
+      if (sim.step_count() % kProgressSteps == 0 && options.on_progress) {
         const double w = wall();
         if (w >= next_progress) {
           const double rate = static_cast<double>(sim.step_count() - steps_at_report) / (w - wall_at_report);

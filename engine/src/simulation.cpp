@@ -248,25 +248,38 @@ inline void background_damping(const Kinematics& k, std::size_t i, double vx, do
 // resync_inverses() recomputes them exactly every kResyncInterval steps (a fixed schedule, so
 // that re-ordering or an extra rebuild leaves the trajectory bitwise the same), so the scaled
 // values never drift from 1/m by more than the rounding of a few hundred products.
+// With Owed, the previous step's second half kick (half time step `owed`, the same forces and
+// inverses) comes first, rounded as finish_particles rounds it: the two kicks in one pass.
 struct FirstHalf {
   double max_speed_sq = 0.0;  // for the pair-list test
   double min_radius = 0.0;    // for the overlap check
+  double owed_check = 0.0;    // finite iff every full-step velocity of the owed kick is
 };
-template <bool Grow>
-FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, double half, double dt, double factor,
-                          double density, double gamma_b, double gamma_br) {
+template <bool Grow, bool Owed>
+FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, double owed, double half, double dt,
+                          double factor, double density, double gamma_b, double gamma_br) {
   constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
-  double max_speed_sq = 0.0, min_radius = std::numeric_limits<double>::infinity();
-#pragma omp simd reduction(max : max_speed_sq) reduction(min : min_radius)
+  double max_speed_sq = 0.0, min_radius = std::numeric_limits<double>::infinity(), check = 0.0;
+#pragma omp simd reduction(max : max_speed_sq) reduction(min : min_radius) reduction(+ : check)
   for (std::size_t i = begin; i < end; ++i) {
-    const double vx = k.vx[i] + k.fx[i] * k.inv_mass[i] * half;
-    const double vy = k.vy[i] + k.fy[i] * k.inv_mass[i] * half;
-    const double vz = k.vz[i] + k.fz[i] * k.inv_mass[i] * half;
-    const double wx = k.wx[i] + k.tx[i] * k.inv_inertia[i] * half;
-    const double wy = k.wy[i] + k.ty[i] * k.inv_inertia[i] * half;
-    const double wz = k.wz[i] + k.tz[i] * k.inv_inertia[i] * half;
+    double ux = k.vx[i], uy = k.vy[i], uz = k.vz[i], ox = k.wx[i], oy = k.wy[i], oz = k.wz[i];
+    if constexpr (Owed) {
+      ux += k.fx[i] * k.inv_mass[i] * owed;
+      uy += k.fy[i] * k.inv_mass[i] * owed;
+      uz += k.fz[i] * k.inv_mass[i] * owed;
+      ox += k.tx[i] * k.inv_inertia[i] * owed;
+      oy += k.ty[i] * k.inv_inertia[i] * owed;
+      oz += k.tz[i] * k.inv_inertia[i] * owed;
+      check += ux + uy + uz + ox + oy + oz;
+    }
+    const double vx = ux + k.fx[i] * k.inv_mass[i] * half;
+    const double vy = uy + k.fy[i] * k.inv_mass[i] * half;
+    const double vz = uz + k.fz[i] * k.inv_mass[i] * half;
+    const double wx = ox + k.tx[i] * k.inv_inertia[i] * half;
+    const double wy = oy + k.ty[i] * k.inv_inertia[i] * half;
+    const double wz = oz + k.tz[i] * k.inv_inertia[i] * half;
     k.vx[i] = vx, k.vy[i] = vy, k.vz[i] = vz;
     k.wx[i] = wx, k.wy[i] = wy, k.wz[i] = wz;
     k.x[i] += vx * dt;
@@ -284,7 +297,7 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
     max_speed_sq = std::max(max_speed_sq, vx * vx + vy * vy + vz * vz);
     min_radius = std::min(min_radius, r);
   }
-  return {max_speed_sq, min_radius};
+  return {max_speed_sq, min_radius, check};
 }
 
 // The end of a step for particles [begin, end): with AddSums the second part's sums are added
@@ -515,13 +528,56 @@ void Simulation::advance_phase() {
 }
 
 
-void Simulation::step() {
+void Simulation::step() { take_step(false); }
+
+void Simulation::advance(std::int64_t max_steps, double until, const std::atomic<int>* stop) {
+  const std::int64_t end = steps_ + std::max<std::int64_t>(max_steps, 1);
+  try {
+    while (phase_ != Phase::Done) {
+      const Phase before = phase_;
+      take_step(true);
+      if (steps_ >= end || phase_ != before || time_ >= until || (stop && stop->load(std::memory_order_relaxed))) break;
+    }
+  } catch (const NumericalError&) {
+    throw;  // thrown after the first half, which applied the owed kick
+  } catch (...) {
+    // Thrown before it (prepare_parts cannot allocate): the caller sees whole steps.
+    if (kick_owed_) settle();
+    throw;
+  }
+  settle();
+}
+
+void Simulation::settle() {
+  if (!kick_owed_) return;
+  kick_owed_ = false;
+  const Kinematics k(particles_);
+  if (!std::isfinite(finish_particles<false, true>(k, ForceSums{}, 0, particles_.size(), owed_half_))) throw_non_finite();
+}
+
+void Simulation::throw_non_finite() const {
+  const Particles& p = particles_;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const double s = p.x[k] + p.y[k] + p.z[k] + p.vx[k] + p.vy[k] + p.vz[k] + p.wx[k] + p.wy[k] + p.wz[k];
+    if (!std::isfinite(s))
+      throw NumericalError(fmt::format("step {}: particle {} has a non-finite position or velocity (t = {:.9g})",
+                                       steps_, p.id[k], time_));
+  }
+  throw NumericalError(fmt::format("step {}: non-finite velocities (t = {:.9g})", steps_, time_));
+}
+
+void Simulation::take_step(bool defer_kick) {
   if (phase_ == Phase::Done) return;
   double dt = next_dt();
   const double left = phase_time_left();
   const bool last = dt >= left;
   if (last) dt = left;
   dt_ = dt;
+  // The previous step's second half kick, if owed, is fused into this step's first half; the
+  // last step of a phase applies its own, so that the phase ends between whole steps.
+  const bool owed = kick_owed_;
+  const double owed_half = owed_half_;
+  const bool defer = defer_kick && !last;
   Particles& p = particles_;
   const std::size_t n = p.size();
   const double half = 0.5 * dt;
@@ -539,6 +595,7 @@ void Simulation::step() {
   }
   const bool resync = grow && steps_ % kResyncInterval == 0;
   prepare_parts();
+  kick_owed_ = false;  // from here on the first half applies it
   const bool pack = uses_packed_copy();
   // Threads take whole parts of the pairs (part_boundary): each computes its part and sums it
   // into its own set (F and q, or part_sums_), then the sets are added per particle. The parts
@@ -547,39 +604,56 @@ void Simulation::step() {
   const int threads = part_boundary() < pairs_.size() ? std::min(threads_, kParts) : 1;
   FirstHalf first_of[kParts];
   double largest_of[kParts] = {0.0, 0.0}, check_of[kParts] = {0.0, 0.0};
+  bool owed_finite = true;
   const PairList::Bounds bounds = pairs_.bounds();
   bool stale = false;  // the decisions of thread 0, which all threads make alike
   std::exception_ptr failure;
   double smallest = 0.0, travel = 0.0;
-  // The second half kick of particles [begin, end), adding the second part's sums first if any.
+  // The end of the step for particles [begin, end): the second part's sums added first if
+  // any, then the second half kick, unless it is deferred.
   auto second_half = [&](std::size_t begin, std::size_t end) {
     const Kinematics k(p);
-    return part_boundary() < pairs_.size()
-               ? finish_particles<true, true>(k, scratch_sums(part_sums_, n), begin, end, half)
-               : finish_particles<false, true>(k, ForceSums{}, begin, end, half);
+    const bool sums = part_boundary() < pairs_.size();
+    if (defer) return sums ? finish_particles<true, false>(k, scratch_sums(part_sums_, n), begin, end, half) : 0.0;
+    return sums ? finish_particles<true, true>(k, scratch_sums(part_sums_, n), begin, end, half)
+                : finish_particles<false, true>(k, ForceSums{}, begin, end, half);
+  };
+  auto first_half = [&](const Kinematics& k, std::size_t c, std::size_t e) {
+    const double rho = config_.system.density;
+    if (grow)
+      return owed ? kick_drift_grow<true, true>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr)
+                  : kick_drift_grow<true, false>(k, c, e, 0.0, half, dt, factor, rho, gb, gbr);
+    return owed ? kick_drift_grow<false, true>(k, c, e, owed_half, half, dt, 1.0, rho, gb, gbr)
+                : kick_drift_grow<false, false>(k, c, e, 0.0, half, dt, 1.0, rho, gb, gbr);
   };
   auto body = [&](int t, int count) {
     const auto [begin, end] = share(n, t, count);
     const Kinematics before(p);  // a rebuild re-orders (and so re-allocates) the arrays
     // In chunks that fit L1 together, so that the packing reads what the kick just wrote.
-    FirstHalf mine{0.0, std::numeric_limits<double>::infinity()};
+    FirstHalf mine{0.0, std::numeric_limits<double>::infinity(), 0.0};
     for (std::size_t c = begin; c < end; c += kKickChunk) {
       const std::size_t e = std::min(end, c + kKickChunk);
-      const FirstHalf f =
-          grow ? kick_drift_grow<true>(before, c, e, half, dt, factor, config_.system.density, gb, gbr)
-               : kick_drift_grow<false>(before, c, e, half, dt, 1.0, config_.system.density, gb, gbr);
+      const FirstHalf f = first_half(before, c, e);
       mine.max_speed_sq = std::max(mine.max_speed_sq, f.max_speed_sq);
       mine.min_radius = std::min(mine.min_radius, f.min_radius);
+      mine.owed_check += f.owed_check;
       if (resync) p.resync_inverses(c, e);
       if (pack) kernels::pack_particles(p.view(), c, e, packed_.data());
     }
     first_of[t] = mine;
 #pragma omp barrier
     // Every thread combines the same partial results in the same order and so decides alike.
-    double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity();
+    double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity(), owed_check = 0.0;
     for (int u = 0; u < count; ++u) {
       max_speed_sq = std::max(max_speed_sq, first_of[u].max_speed_sq);
       my_smallest = std::min(my_smallest, first_of[u].min_radius);
+      owed_check += first_of[u].owed_check;
+    }
+    // A non-finite velocity of the owed kick ends the previous step's run before any kernel
+    // sees a position moved by it, as the check at the end of that step would have.
+    if (!std::isfinite(owed_check)) {
+      if (t == 0) owed_finite = false;
+      return;
     }
     const double my_travel = std::sqrt(max_speed_sq) * dt;
     const bool my_stale = bounds.stale_after(my_travel, factor);
@@ -610,6 +684,7 @@ void Simulation::step() {
   } else {
     body(0, 1);
   }
+  if (!owed_finite) throw_non_finite();
   if (failure) std::rethrow_exception(failure);
   if (!stale) {
     pairs_.note_step(travel, factor);
@@ -628,15 +703,8 @@ void Simulation::step() {
   const double check = check_of[0] + check_of[1];
   time_ += dt;
   ++steps_;
-  if (!std::isfinite(check)) {
-    for (std::size_t k = 0; k < n; ++k) {
-      const double s = p.x[k] + p.y[k] + p.z[k] + p.vx[k] + p.vy[k] + p.vz[k] + p.wx[k] + p.wy[k] + p.wz[k];
-      if (!std::isfinite(s))
-        throw NumericalError(fmt::format("step {}: particle {} has a non-finite position or velocity (t = {:.9g})",
-                                         steps_, p.id[k], time_));
-    }
-    throw NumericalError(fmt::format("step {}: non-finite velocities (t = {:.9g})", steps_, time_));
-  }
+  if (defer) kick_owed_ = true, owed_half_ = half;  // its check comes with the next first half
+  if (!std::isfinite(check)) throw_non_finite();
   if (last) advance_phase();
 }
 

@@ -2,7 +2,9 @@
 // The swelling run: owns the particles, pair list, contact history and the protocol G1-G5,
 // and the order of a time step (I1). No global state: several can live in one process.
 #include <array>
+#include <atomic>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -75,6 +77,13 @@ class Simulation {
 
   // One velocity-Verlet step; the last step of a phase is shortened to end it exactly.
   void step();
+  // Steps as step() does, bitwise, until after a step that makes max_steps steps, ends a phase,
+  // reaches `until` (simulated time) or finds *stop non-zero. Between these steps each step's
+  // second half kick is fused into the next step's first half, which reads the same forces
+  // (one pass over the particles fewer); the last one is applied before it returns, so the
+  // state is always between whole steps when the caller sees it. At least one step, unless done.
+  void advance(std::int64_t max_steps, double until = std::numeric_limits<double>::infinity(),
+               const std::atomic<int>* stop = nullptr);
   Sample sample() const;
 
   const Particles& particles() const { return particles_; }
@@ -144,6 +153,13 @@ class Simulation {
   void check_overlaps() const;         // safety.max_overlap, pair by pair; throws NumericalError
   bool damping_on() const;
   void advance_phase();
+  // One step; with defer_kick its second half kick is left owed (kick_owed_) for the next
+  // step's first half or settle(), unless the step ends a phase.
+  void take_step(bool defer_kick);
+  void settle();  // applies an owed second half kick, with its finiteness check
+  // Throws the NumericalError of a non-finite velocity found after step steps_, naming the first
+  // particle (in memory order) whose position or velocity is not finite.
+  [[noreturn]] void throw_non_finite() const;
 
   Config config_;
   KernelKind kernel_;
@@ -168,6 +184,8 @@ class Simulation {
   double time_ = 0.0, phase_start_ = 0.0, dt_ = 0.0;
   double volume_fraction_ = 0.0, min_radius_ = 0.0;
   std::int64_t steps_ = 0;
+  bool kick_owed_ = false;  // velocities are at the half step; the last step's kick is owed
+  double owed_half_ = 0.0;  // the half time step of that kick
 };
 
 }  // namespace swell

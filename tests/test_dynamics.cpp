@@ -521,15 +521,13 @@ swell::Config three_phases() {
 }
 
 TEST(Advance, FusedKicksGiveTheStepsOfStepBitForBit) {
-  // One thread with one part, and two threads with every pair list split in two (the deferred
-  // kick then still adds the second part's sums at the end of each step).
-  for (const int threads : {1, 2}) {
-    SCOPED_TRACE(threads);
+  // One part, and every pair list split in two (the deferred kick then still adds the second
+  // part's sums at the end of each step); on one thread (tests/test_threads.cpp has two).
+  for (const bool split : {false, true}) {
+    SCOPED_TRACE(split ? "split" : "one part");
     swell::Simulation single(three_phases()), fused(three_phases());
-    for (swell::Simulation* s : {&single, &fused}) {
-      s->set_threads(threads);
-      if (threads == 2) s->set_split_pairs(0);
-    }
+    for (swell::Simulation* s : {&single, &fused})
+      if (split) s->set_split_pairs(0);
     int chunks = 0, phase_ends = 0;
     std::int64_t contacts = 0;
     while (!fused.finished()) {

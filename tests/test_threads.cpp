@@ -83,3 +83,23 @@ TEST(Threads, SplitRunContinuedFromItsExportedStateIsBitwiseTheSame) {
   ASSERT_GT(whole.sample().coordination, 4.0);
   expect_bitwise_same(whole.particles(), rest.particles());
 }
+
+TEST(Threads, FusedKicksOnTwoThreadsGiveTheStepsOfOneThread) {
+  // Simulation::advance on two threads (each thread fuses its share of the particles' kicks)
+  // against step() on one, compared after every chunk of 97 steps.
+  const Config c = small_fast_growth();
+  Simulation single(c), fused(c);
+  for (Simulation* s : {&single, &fused}) s->set_split_pairs(0);
+  fused.set_threads(2);
+  while (!fused.finished()) {
+    ASSERT_LT(fused.step_count(), kStepCap) << "the run does not finish";
+    fused.advance(97);
+    while (single.step_count() < fused.step_count()) single.step();
+    expect_bitwise_same(single.particles(), fused.particles());
+    if (HasFatalFailure()) return;
+  }
+  ASSERT_TRUE(single.finished());
+  ASSERT_GT(single.sample().coordination, 4.0);
+  const Sample sa = single.sample(), sb = fused.sample();
+  EXPECT_EQ(std::memcmp(&sa.pressure, &sb.pressure, sizeof(double)), 0);
+}

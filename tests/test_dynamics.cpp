@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <set>
 #include <string>
@@ -17,6 +16,7 @@
 #include "swell/engine/simulation.hpp"
 #include "swell/engine/stability.hpp"
 #include "swell/kernels/reference.hpp"
+#include "particles_compare.hpp"
 
 namespace {
 
@@ -498,22 +498,6 @@ TEST(Safety, OverlapBeyondTheLimitIsFoundWhereverThePairIsInTheList) {
 // ---------------------------------------------------------------------------------------------
 // Fused kicks: Simulation::advance takes the steps step() takes, bit for bit.
 
-// Every per-particle array that a step reads or writes, bit for bit (same memory order: both
-// runs rebuild and re-order at the same steps).
-void expect_bitwise_same_particles(const swell::Simulation& a, const swell::Simulation& b) {
-  const swell::Particles& p = a.particles();
-  const swell::Particles& q = b.particles();
-  ASSERT_EQ(p.size(), q.size());
-  for (auto field : {&swell::Particles::x, &swell::Particles::y, &swell::Particles::z, &swell::Particles::vx,
-                     &swell::Particles::vy, &swell::Particles::vz, &swell::Particles::wx, &swell::Particles::wy,
-                     &swell::Particles::wz, &swell::Particles::fx, &swell::Particles::fy, &swell::Particles::fz,
-                     &swell::Particles::tx, &swell::Particles::ty, &swell::Particles::tz,
-                     &swell::Particles::radius, &swell::Particles::inv_mass, &swell::Particles::inv_inertia})
-    for (std::size_t k = 0; k < p.size(); ++k)
-      ASSERT_EQ(std::memcmp(&(p.*field)[k], &(q.*field)[k], sizeof(double)), 0) << "particle " << k;
-  for (std::size_t k = 0; k < p.size(); ++k) ASSERT_EQ(p.id[k], q.id[k]);
-}
-
 // Mixing, growth and relaxation, so that advance() meets both phase ends.
 swell::Config three_phases() {
   return config_with(small_system(), {"growth.target_volume_fraction=0.6", "disorder.speed=0.3",
@@ -541,7 +525,7 @@ TEST(Advance, FusedKicksGiveTheStepsOfStepBitForBit) {
         single.step();
       }
       ASSERT_EQ(single.phase(), fused.phase());
-      expect_bitwise_same_particles(single, fused);
+      swell_test::expect_bitwise_same(single.particles(), fused.particles());
       expect_same_sample(single.sample(), fused.sample());
       contacts = std::max(contacts, fused.sample().contacts);
       if (HasFailure()) return;

@@ -9,8 +9,10 @@
 
 #include "swell/engine/config.hpp"
 #include "swell/engine/simulation.hpp"
+#include "particles_compare.hpp"
 
 using namespace swell;
+using swell_test::expect_bitwise_same;
 
 namespace {
 
@@ -27,15 +29,6 @@ void run_to_end(Simulation& s) {
   while (!s.finished()) {
     ASSERT_LT(s.step_count(), kStepCap) << "the run does not finish";
     s.step();
-  }
-}
-
-// Positions, a velocity, an angular velocity and a torque component of every particle, bit for bit.
-void expect_bitwise_same(const Particles& a, const Particles& b) {
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    for (auto field : {&Particles::x, &Particles::vy, &Particles::wz, &Particles::tz})
-      ASSERT_EQ(std::memcmp(&(a.*field)[k], &(b.*field)[k], sizeof(double)), 0) << k;
   }
 }
 

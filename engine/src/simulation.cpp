@@ -538,10 +538,9 @@ void Simulation::advance(std::int64_t max_steps, double until, const std::atomic
       take_step(true);
       if (steps_ >= end || phase_ != before || time_ >= until || (stop && stop->load(std::memory_order_relaxed))) break;
     }
-  } catch (const NumericalError&) {
-    throw;  // thrown after the first half, which applied the owed kick
   } catch (...) {
-    // Thrown before it (prepare_parts cannot allocate): the caller sees whole steps.
+    // A step that throws after its first half has applied the owed kick; one that throws
+    // before it (prepare_parts failing to allocate) still owes it: the caller sees whole steps.
     if (kick_owed_) settle();
     throw;
   }
@@ -622,9 +621,9 @@ void Simulation::take_step(bool defer_kick) {
     const double rho = config_.system.density;
     if (grow)
       return owed ? kick_drift_grow<true, true>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr)
-                  : kick_drift_grow<true, false>(k, c, e, 0.0, half, dt, factor, rho, gb, gbr);
-    return owed ? kick_drift_grow<false, true>(k, c, e, owed_half, half, dt, 1.0, rho, gb, gbr)
-                : kick_drift_grow<false, false>(k, c, e, 0.0, half, dt, 1.0, rho, gb, gbr);
+                  : kick_drift_grow<true, false>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr);
+    return owed ? kick_drift_grow<false, true>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr)
+                : kick_drift_grow<false, false>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr);
   };
   auto body = [&](int t, int count) {
     const auto [begin, end] = share(n, t, count);

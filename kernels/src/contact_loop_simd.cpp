@@ -27,11 +27,11 @@ struct Traits<double> {
   static constexpr std::size_t width = 1;
   static double load(const double* p) { return *p; }
   static void store(double* p, double v) { *p = v; }
-  static Positions<double> positions(const ParticleView& p, const std::int32_t* index) {
+  static Positions<double> positions(const ParticleView& p, const std::int32_t* index, const std::int32_t*) {
     const auto k = static_cast<std::size_t>(*index);
     return {p.x[k], p.y[k], p.z[k], p.radius[k]};
   }
-  static BodyLanes<double> body(const ParticleView& p, const std::int32_t* index, double radius) {
+  static BodyLanes<double> body(const ParticleView& p, const std::int32_t* index, const std::int32_t*, double radius) {
     const auto k = static_cast<std::size_t>(*index);
     return {{p.vx[k], p.vy[k], p.vz[k]}, {p.wx[k], p.wy[k], p.wz[k]}, radius};
   }
@@ -59,13 +59,16 @@ struct Traits<xsimd::batch<double, A>> {
   }
   // Group g (four doubles) of the packed particles index[0..width), transposed into four
   // batches: one 256-bit load per particle and a few shuffles, where the hardware supports it.
-  static void packed_group(const double* packed, const std::int32_t* index, std::size_t g, B out[4]) {
+  // `rows` are the particles' row offsets in the packed copy (PairView::i_row).
+  static void packed_group(const double* packed, const std::int32_t* rows, std::size_t g, B out[4]) {
     const double* row[width];
     for (std::size_t l = 0; l < width; ++l) {
-      row[l] = packed + kPackedStride * static_cast<std::size_t>(index[l]) + 4 * g;
-      // Keeps the address in a general register: vectorized, the eight addresses cost a vector
-      // multiply and eight extractions on the pipes the law needs (about 4% of the kernel).
-      __asm__("" : "+r"(row[l]));
+      // Keeps the offset in a general register, where it feeds the loads' addressing modes:
+      // vectorized, the addresses cost a vector multiply and eight extractions on the pipes the
+      // law needs (about 4% of the kernel).
+      std::int64_t offset = rows[l];
+      __asm__("" : "+r"(offset));
+      row[l] = packed + offset + 4 * g;
     }
 #if defined(__AVX512F__)
     if constexpr (width == 8) {
@@ -103,19 +106,19 @@ struct Traits<xsimd::batch<double, A>> {
       out[f] = B::load_aligned(lanes);
     }
   }
-  static Positions<B> positions(const ParticleView& p, const std::int32_t* index) {
+  static Positions<B> positions(const ParticleView& p, const std::int32_t* index, const std::int32_t* rows) {
     if (p.packed) {
       B g[4];
-      packed_group(p.packed, index, 0, g);
+      packed_group(p.packed, rows, 0, g);
       return {g[0], g[1], g[2], g[3]};
     }
     return {gather(p.x, index), gather(p.y, index), gather(p.z, index), gather(p.radius, index)};
   }
-  static BodyLanes<B> body(const ParticleView& p, const std::int32_t* index, const B& radius) {
+  static BodyLanes<B> body(const ParticleView& p, const std::int32_t* index, const std::int32_t* rows, const B& radius) {
     if (p.packed) {
       B g1[4], g2[4];
-      packed_group(p.packed, index, 1, g1);
-      packed_group(p.packed, index, 2, g2);
+      packed_group(p.packed, rows, 1, g1);
+      packed_group(p.packed, rows, 2, g2);
       return {{g1[0], g1[1], g1[2]}, {g1[3], g2[0], g2[1]}, radius};
     }
     return {{gather(p.vx, index), gather(p.vy, index), gather(p.vz, index)},
@@ -197,7 +200,9 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
   constexpr std::size_t W = Tr::width;
   const std::int32_t* ii = pairs.i + k;
   const std::int32_t* jj = pairs.j + k;
-  const Positions<T> pi = Tr::positions(p, ii), pj = Tr::positions(p, jj);
+  const std::int32_t* ii_row = pairs.i_row ? pairs.i_row + k : nullptr;
+  const std::int32_t* jj_row = pairs.j_row ? pairs.j_row + k : nullptr;
+  const Positions<T> pi = Tr::positions(p, ii, ii_row), pj = Tr::positions(p, jj, jj_row);
   const T L(c.box_length), inverse_L(c.inverse_box_length);
   lanes::Vec3<T> branch{pi.x - pj.x, pi.y - pj.y, pi.z - pj.z};
   branch.x = branch.x - L * lanes::round(branch.x * inverse_L);  // minimum image
@@ -225,7 +230,7 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
       return;
     }
   }
-  const BodyLanes<T> bi = Tr::body(p, ii, radius_i), bj = Tr::body(p, jj, radius_j);
+  const BodyLanes<T> bi = Tr::body(p, ii, ii_row, radius_i), bj = Tr::body(p, jj, jj_row, radius_j);
   HistoryLanes<T> hist{Tr::load(h.max_overlap + k),
                        {Tr::load(h.slide_x + k), Tr::load(h.slide_y + k), Tr::load(h.slide_z + k)},
                        {Tr::load(h.roll_x + k), Tr::load(h.roll_y + k), Tr::load(h.roll_z + k)},
@@ -265,15 +270,16 @@ void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryVie
   const std::array<double*, 10> history = history_fields(h), forces = force_fields(out);
   std::size_t d = 0;
   for (; d + W <= list.size(); d += W) {
-    alignas(64) std::int32_t si[W], sj[W];
+    alignas(64) std::int32_t si[W], sj[W], si_row[W], sj_row[W];
     alignas(64) double sh[10][W], so[10][W], s_overlap[W];
     alignas(64) std::uint8_t sf[W];
     for (std::size_t l = 0; l < W; ++l) {
       const auto q = static_cast<std::size_t>(list[d + l]);
       si[l] = pairs.i[q], sj[l] = pairs.j[q];
+      if (pairs.i_row) si_row[l] = pairs.i_row[q], sj_row[l] = pairs.j_row[q];
       for (std::size_t f = 0; f < 10; ++f) sh[f][l] = history[f][q];
     }
-    const PairView staged_pairs{si, sj};
+    const PairView staged_pairs{si, sj, pairs.i_row ? si_row : nullptr, pairs.j_row ? sj_row : nullptr};
     const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
     const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
                                         so[6], so[7], so[8], so[9], s_overlap, sf};
@@ -298,10 +304,21 @@ void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, co
   constexpr std::size_t W = Traits<T>::width;
   thread_local Deferred deferred;
   deferred.clear();
+  PairView with_rows = pairs;
+  if (p.packed) {
+    // Each pair's rows in the packed copy, once per call: ten times cheaper than computing the
+    // addresses in each batch (a multiply and an add per particle and group, kept in general
+    // registers across the law or recomputed), which made up a third of a batch's instructions.
+    thread_local std::vector<std::int32_t> rows_i, rows_j;
+    if (rows_i.size() < end) rows_i.resize(end), rows_j.resize(end);
+    constexpr auto stride = static_cast<std::int32_t>(kPackedStride);
+    for (std::size_t q = begin; q < end; ++q) rows_i[q] = stride * pairs.i[q], rows_j[q] = stride * pairs.j[q];
+    with_rows.i_row = rows_i.data(), with_rows.j_row = rows_j.data();
+  }
   std::size_t k = begin;
-  for (; k + W <= end; k += W) block<T>(p, pairs, h, out, k, c, &deferred);
-  for (; k < end; ++k) block<double>(p, pairs, h, out, k, c, nullptr);
-  run_deferred<T>(p, pairs, h, out, deferred, c);
+  for (; k + W <= end; k += W) block<T>(p, with_rows, h, out, k, c, &deferred);
+  for (; k < end; ++k) block<double>(p, with_rows, h, out, k, c, nullptr);
+  run_deferred<T>(p, with_rows, h, out, deferred, c);
 }
 
 }  // namespace

@@ -7,14 +7,8 @@
 set -euo pipefail
 [[ $# -ge 2 ]] || { sed -n '2,6p' "${BASH_SOURCE[0]}"; exit 2; }
 a="$1" b="$2" rounds="${3:-3}" filter="${4:-BM_StepState/.*/simd/threads:1}"
-for bin in "$a" "$b"; do [[ -x "$bin" ]] || { echo "ab_steps: $bin is not an executable" >&2; exit 2; }; done
-states_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/peers/states"
-default_states=""
-for s in dilute nu02 loose dense nu075; do
-  [[ -f "$states_dir/$s.h5" ]] && default_states+="$states_dir/$s.h5 "
-done
-export SWELL_STATES="${SWELL_STATES:-$default_states}"
-[[ -n "$SWELL_STATES" ]] || { echo "ab_steps: no states (bash bench/peers/make_states.sh)" >&2; exit 2; }
+name=ab_steps
+source "$(dirname "${BASH_SOURCE[0]}")/ab_common.sh"
 results="$(mktemp)"
 trap 'rm -f "$results"' EXIT
 for r in $(seq "$rounds"); do

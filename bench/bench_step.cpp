@@ -4,6 +4,8 @@
 //    default bench/peers/states/{dilute,loose,dense}.h5 made by bench/peers/make_states.sh, or the
 //    files named in SWELL_STATES (space separated). The state's own config is used, and the
 //    growth continues from the state's solid fraction towards 0.75 (a state at 0.75 relaxes).
+//    SWELL_SPLIT_PAIRS=M splits pair lists of at least M pairs in two parts (default
+//    Simulation::kSplitPairs), so that the threads:2 runs of a small state use two threads.
 // Run: build/bench/bench_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -58,6 +60,7 @@ void BM_StepState(benchmark::State& state, std::string path, KernelKind kernel, 
   if (!cached) cached = from_state(path, kernel);
   Simulation sim = *cached;
   sim.set_threads(threads);
+  if (const char* split = std::getenv("SWELL_SPLIT_PAIRS")) sim.set_split_pairs(std::strtoull(split, nullptr, 10));
   run_steps(state, sim);
   state.SetLabel(std::filesystem::path(path).stem().string() + " " + kernel_name(kernel));
   const Sample s = sim.sample();

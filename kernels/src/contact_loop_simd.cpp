@@ -17,6 +17,13 @@ namespace {
 template <class T>
 struct Traits;
 
+// The pairs as the batches read them: their particles' indices and, when the particles are
+// packed, the same particles' row offsets in the packed copy (index * kPackedStride).
+struct Pairs {
+  const std::int32_t *i, *j;
+  const std::int32_t *i_row, *j_row;
+};
+
 template <class T>
 struct Positions {
   T x, y, z, radius;
@@ -59,7 +66,7 @@ struct Traits<xsimd::batch<double, A>> {
   }
   // Group g (four doubles) of the packed particles index[0..width), transposed into four
   // batches: one 256-bit load per particle and a few shuffles, where the hardware supports it.
-  // `rows` are the particles' row offsets in the packed copy (PairView::i_row).
+  // `rows` are the particles' row offsets in the packed copy (Pairs::i_row).
   static void packed_group(const double* packed, const std::int32_t* rows, std::size_t g, B out[4]) {
     const double* row[width];
     for (std::size_t l = 0; l < width; ++l) {
@@ -194,14 +201,14 @@ std::array<double*, 10> force_fields(const PairResultView& r) {  // all results 
 // overlaps and the N8 reset of the pairs apart, and its touching pairs are appended to
 // `deferred`, to be computed in full batches by run_deferred().
 template <class T>
-void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
+void block(const ParticleView& p, const Pairs& pairs, const HistoryView& h, const PairResultView& out,
            std::size_t k, const LoopConstants& c, Deferred* deferred) {
   using Tr = Traits<T>;
   constexpr std::size_t W = Tr::width;
   const std::int32_t* ii = pairs.i + k;
   const std::int32_t* jj = pairs.j + k;
-  const std::int32_t* ii_row = pairs.i_row ? pairs.i_row + k : nullptr;
-  const std::int32_t* jj_row = pairs.j_row ? pairs.j_row + k : nullptr;
+  const std::int32_t* ii_row = pairs.i_row + k;  // not read unless the particles are packed
+  const std::int32_t* jj_row = pairs.j_row + k;
   const Positions<T> pi = Tr::positions(p, ii, ii_row), pj = Tr::positions(p, jj, jj_row);
   const T L(c.box_length), inverse_L(c.inverse_box_length);
   lanes::Vec3<T> branch{pi.x - pj.x, pi.y - pj.y, pi.z - pj.z};
@@ -264,7 +271,7 @@ void block(const ParticleView& p, const PairView& pairs, const HistoryView& h, c
 // The deferred pairs in full batches: their pair indices, history and results are copied into
 // a batch-sized staging block, the law runs on it, and the results are copied back.
 template <class T>
-void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
+void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& h, const PairResultView& out,
                   const Deferred& list, const LoopConstants& c) {
   constexpr std::size_t W = Traits<T>::width;
   const std::array<double*, 10> history = history_fields(h), forces = force_fields(out);
@@ -276,10 +283,10 @@ void run_deferred(const ParticleView& p, const PairView& pairs, const HistoryVie
     for (std::size_t l = 0; l < W; ++l) {
       const auto q = static_cast<std::size_t>(list[d + l]);
       si[l] = pairs.i[q], sj[l] = pairs.j[q];
-      if (pairs.i_row) si_row[l] = pairs.i_row[q], sj_row[l] = pairs.j_row[q];
+      si_row[l] = pairs.i_row[q], sj_row[l] = pairs.j_row[q];
       for (std::size_t f = 0; f < 10; ++f) sh[f][l] = history[f][q];
     }
-    const PairView staged_pairs{si, sj, pairs.i_row ? si_row : nullptr, pairs.j_row ? sj_row : nullptr};
+    const Pairs staged_pairs{si, sj, si_row, sj_row};
     const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
     const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
                                         so[6], so[7], so[8], so[9], s_overlap, sf};
@@ -304,17 +311,16 @@ void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, co
   constexpr std::size_t W = Traits<T>::width;
   thread_local Deferred deferred;
   deferred.clear();
-  PairView with_rows = pairs;
+  // Each pair's rows in the packed copy, once per call, instead of in each of a batch's three
+  // groups (an index load, a multiply, a shift and an add per particle, all in general
+  // registers), which had been a third of a batch's instructions (docs/benchmarks.md).
+  thread_local std::vector<std::int32_t> rows_i, rows_j;
+  if (rows_i.size() < end) rows_i.resize(end), rows_j.resize(end);
   if (p.packed) {
-    // Each pair's rows in the packed copy, once per call: ten times cheaper than computing the
-    // addresses in each batch (a multiply and an add per particle and group, kept in general
-    // registers across the law or recomputed), which made up a third of a batch's instructions.
-    thread_local std::vector<std::int32_t> rows_i, rows_j;
-    if (rows_i.size() < end) rows_i.resize(end), rows_j.resize(end);
     constexpr auto stride = static_cast<std::int32_t>(kPackedStride);
     for (std::size_t q = begin; q < end; ++q) rows_i[q] = stride * pairs.i[q], rows_j[q] = stride * pairs.j[q];
-    with_rows.i_row = rows_i.data(), with_rows.j_row = rows_j.data();
   }
+  const Pairs with_rows{pairs.i, pairs.j, rows_i.data(), rows_j.data()};
   std::size_t k = begin;
   for (; k + W <= end; k += W) block<T>(p, with_rows, h, out, k, c, &deferred);
   for (; k < end; ++k) block<double>(p, with_rows, h, out, k, c, nullptr);

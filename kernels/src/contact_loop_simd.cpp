@@ -18,10 +18,13 @@ template <class T>
 struct Traits;
 
 // The pairs as the batches read them: their particles' indices and, when the particles are
-// packed, the same particles' row offsets in the packed copy (index * kPackedStride).
+// packed, the same particles' row offsets in the packed copy (index * kPackedStride), for the
+// pairs from row_base on (pair k's at i_row[k - row_base]). Unpacked, the row pointers are the
+// index pointers, never read.
 struct Pairs {
   const std::int32_t *i, *j;
   const std::int32_t *i_row, *j_row;
+  std::size_t row_base;
 };
 
 template <class T>
@@ -207,8 +210,8 @@ void block(const ParticleView& p, const Pairs& pairs, const HistoryView& h, cons
   constexpr std::size_t W = Tr::width;
   const std::int32_t* ii = pairs.i + k;
   const std::int32_t* jj = pairs.j + k;
-  const std::int32_t* ii_row = pairs.i_row + k;  // not read unless the particles are packed
-  const std::int32_t* jj_row = pairs.j_row + k;
+  const std::int32_t* ii_row = pairs.i_row + (k - pairs.row_base);
+  const std::int32_t* jj_row = pairs.j_row + (k - pairs.row_base);
   const Positions<T> pi = Tr::positions(p, ii, ii_row), pj = Tr::positions(p, jj, jj_row);
   const T L(c.box_length), inverse_L(c.inverse_box_length);
   lanes::Vec3<T> branch{pi.x - pj.x, pi.y - pj.y, pi.z - pj.z};
@@ -283,10 +286,10 @@ void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& 
     for (std::size_t l = 0; l < W; ++l) {
       const auto q = static_cast<std::size_t>(list[d + l]);
       si[l] = pairs.i[q], sj[l] = pairs.j[q];
-      si_row[l] = pairs.i_row[q], sj_row[l] = pairs.j_row[q];
+      if (p.packed) si_row[l] = pairs.i_row[q - pairs.row_base], sj_row[l] = pairs.j_row[q - pairs.row_base];
       for (std::size_t f = 0; f < 10; ++f) sh[f][l] = history[f][q];
     }
-    const Pairs staged_pairs{si, sj, si_row, sj_row};
+    const Pairs staged_pairs{si, sj, p.packed ? si_row : si, p.packed ? sj_row : sj, 0};
     const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
     const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
                                         so[6], so[7], so[8], so[9], s_overlap, sf};
@@ -315,12 +318,14 @@ void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, co
   // groups (an index load, a multiply, a shift and an add per particle, all in general
   // registers), which had been a third of a batch's instructions (docs/benchmarks.md).
   thread_local std::vector<std::int32_t> rows_i, rows_j;
-  if (rows_i.size() < end) rows_i.resize(end), rows_j.resize(end);
+  Pairs with_rows{pairs.i, pairs.j, pairs.i, pairs.j, 0};
   if (p.packed) {
+    if (rows_i.size() < end - begin) rows_i.resize(end - begin), rows_j.resize(end - begin);
     constexpr auto stride = static_cast<std::int32_t>(kPackedStride);
-    for (std::size_t q = begin; q < end; ++q) rows_i[q] = stride * pairs.i[q], rows_j[q] = stride * pairs.j[q];
+    for (std::size_t q = begin; q < end; ++q)
+      rows_i[q - begin] = stride * pairs.i[q], rows_j[q - begin] = stride * pairs.j[q];
+    with_rows = {pairs.i, pairs.j, rows_i.data(), rows_j.data(), begin};
   }
-  const Pairs with_rows{pairs.i, pairs.j, rows_i.data(), rows_j.data()};
   std::size_t k = begin;
   for (; k + W <= end; k += W) block<T>(p, with_rows, h, out, k, c, &deferred);
   for (; k < end; ++k) block<double>(p, with_rows, h, out, k, c, nullptr);

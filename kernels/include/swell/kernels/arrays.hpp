@@ -18,9 +18,6 @@ struct ParticleView {
 
 struct PairView {
   const std::int32_t *i, *j;  // local particle indices; id(i) < id(j)
-  // Optional: the same pairs' rows in the packed copy (i * kPackedStride, packed.hpp), which
-  // the SIMD loop fills for itself, so that a row's address is one load and an addressing mode.
-  const std::int32_t *i_row = nullptr, *j_row = nullptr;
 };
 
 // Contact history, one row per candidate pair (model.md N2, S1-S6).

@@ -286,10 +286,10 @@ void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& 
     for (std::size_t l = 0; l < W; ++l) {
       const auto q = static_cast<std::size_t>(list[d + l]);
       si[l] = pairs.i[q], sj[l] = pairs.j[q];
-      if (p.packed) si_row[l] = pairs.i_row[q - pairs.row_base], sj_row[l] = pairs.j_row[q - pairs.row_base];
+      si_row[l] = pairs.i_row[q - pairs.row_base], sj_row[l] = pairs.j_row[q - pairs.row_base];
       for (std::size_t f = 0; f < 10; ++f) sh[f][l] = history[f][q];
     }
-    const Pairs staged_pairs{si, sj, p.packed ? si_row : si, p.packed ? sj_row : sj, 0};
+    const Pairs staged_pairs{si, sj, si_row, sj_row, 0};
     const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
     const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
                                         so[6], so[7], so[8], so[9], s_overlap, sf};

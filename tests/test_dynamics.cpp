@@ -553,6 +553,30 @@ TEST(Advance, StopsAfterTheStepThatReachesTheTimeOrSeesTheStopFlag) {
   EXPECT_EQ(sim.step_count(), steps + 2) << "at least one step";
 }
 
+TEST(Advance, NonFinitePositionFailsAtTheNextStepNamingTheParticle) {
+  // A position made NaN between steps, the velocities finite: its pairs read as apart (a NaN
+  // overlap is not > 0), so no force or velocity shows it; the next step's check of the new
+  // positions must, in step() and in advance() alike.
+  swell::Simulation base(config_with(small_system(), {}));
+  base.advance(300);
+  const std::size_t k = 5;
+  base.mutable_particles().x[k] = std::numeric_limits<double>::quiet_NaN();
+  const std::string expected = "step " + std::to_string(base.step_count() + 1) + ": particle " +
+                               std::to_string(base.particles().id[k]) + " has a non-finite position or velocity";
+  for (const bool fused : {false, true}) {
+    swell::Simulation sim = base;
+    try {
+      if (fused)
+        sim.advance(20);
+      else
+        for (int s = 0; s < 20; ++s) sim.step();
+      ADD_FAILURE() << "no NumericalError, fused = " << fused;
+    } catch (const swell::NumericalError& e) {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr(expected)) << "fused = " << fused;
+    }
+  }
+}
+
 TEST(Advance, NonFiniteVelocityFailsAtTheSameStepWithTheSameMessage) {
   // A velocity made NaN between steps (the check of a fused kick comes with the next step's
   // first half): advance() must fail where step() fails, naming the same step and particle.

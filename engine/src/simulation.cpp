@@ -254,6 +254,7 @@ struct FirstHalf {
   double max_speed_sq = 0.0;  // for the pair-list test
   double min_radius = 0.0;    // for the overlap check
   double owed_check = 0.0;    // finite iff every full-step velocity of the owed kick is
+  double position_check = 0.0;  // finite iff every new position is
 };
 template <bool Grow, bool Owed>
 FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, double owed, double half, double dt,
@@ -262,7 +263,8 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
   double max_speed_sq = 0.0, min_radius = std::numeric_limits<double>::infinity(), check = 0.0;
-#pragma omp simd reduction(max : max_speed_sq) reduction(min : min_radius) reduction(+ : check)
+  double position_check = 0.0;
+#pragma omp simd reduction(max : max_speed_sq) reduction(min : min_radius) reduction(+ : check, position_check)
   for (std::size_t i = begin; i < end; ++i) {
     double ux = k.vx[i], uy = k.vy[i], uz = k.vz[i], ox = k.wx[i], oy = k.wy[i], oz = k.wz[i];
     if constexpr (Owed) {
@@ -282,9 +284,9 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
     const double wz = oz + k.tz[i] * k.inv_inertia[i] * half;
     k.vx[i] = vx, k.vy[i] = vy, k.vz[i] = vz;
     k.wx[i] = wx, k.wy[i] = wy, k.wz[i] = wz;
-    k.x[i] += vx * dt;
-    k.y[i] += vy * dt;
-    k.z[i] += vz * dt;
+    const double x = k.x[i] + vx * dt, y = k.y[i] + vy * dt, z = k.z[i] + vz * dt;
+    k.x[i] = x, k.y[i] = y, k.z[i] = z;
+    position_check += x + y + z;
     double r = k.radius[i];
     if constexpr (Grow) {
       r = r * factor;
@@ -297,7 +299,7 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
     max_speed_sq = std::max(max_speed_sq, vx * vx + vy * vy + vz * vz);
     min_radius = std::min(min_radius, r);
   }
-  return {max_speed_sq, min_radius, check};
+  return {max_speed_sq, min_radius, check, position_check};
 }
 
 // The end of a step for particles [begin, end): with AddSums the second part's sums are added
@@ -391,8 +393,9 @@ std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
 bool within_limit(const double (&largest)[2], double limit) { return largest[0] <= limit && largest[1] <= limit; }
 
 // Largest overlap of pairs [begin, end): eight running maxima the compiler keeps in one register
-// (a `reduction(max)` of std::max compiled to masked gathers, a tenth of a loose step). A NaN is
-// kept, so that it fails the limit test and reaches the per-pair check.
+// (a `reduction(max)` of std::max compiled to masked gathers, a tenth of a loose step). A NaN
+// survives only as the last value of its lane, so the limit test can pass with one; such a pair
+// (a non-finite position) does not touch, and check_overlaps() skips it too.
 double largest_overlap(const double* __restrict overlap, std::size_t begin, std::size_t end) {
   double lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   std::size_t q = begin;
@@ -554,15 +557,17 @@ void Simulation::settle() {
   if (!std::isfinite(finish_particles<false, true>(k, ForceSums{}, 0, particles_.size(), owed_half_))) throw_non_finite();
 }
 
-void Simulation::throw_non_finite() const {
+void Simulation::throw_non_finite() const { throw_non_finite(steps_, time_); }
+
+void Simulation::throw_non_finite(std::int64_t step, double time) const {
   const Particles& p = particles_;
   for (std::size_t k = 0; k < p.size(); ++k) {
     const double s = p.x[k] + p.y[k] + p.z[k] + p.vx[k] + p.vy[k] + p.vz[k] + p.wx[k] + p.wy[k] + p.wz[k];
     if (!std::isfinite(s))
       throw NumericalError(fmt::format("step {}: particle {} has a non-finite position or velocity (t = {:.9g})",
-                                       steps_, p.id[k], time_));
+                                       step, p.id[k], time));
   }
-  throw NumericalError(fmt::format("step {}: non-finite velocities (t = {:.9g})", steps_, time_));
+  throw NumericalError(fmt::format("step {}: non-finite velocities (t = {:.9g})", step, time));
 }
 
 void Simulation::take_step(bool defer_kick) {
@@ -603,7 +608,7 @@ void Simulation::take_step(bool defer_kick) {
   const int threads = part_boundary() < pairs_.size() ? std::min(threads_, kParts) : 1;
   FirstHalf first_of[kParts];
   double largest_of[kParts] = {0.0, 0.0}, check_of[kParts] = {0.0, 0.0};
-  bool owed_finite = true;
+  int failed_in_first_half = 0;  // 1: the owed kick's velocities, 2: a new position
   const PairList::Bounds bounds = pairs_.bounds();
   bool stale = false;  // the decisions of thread 0, which all threads make alike
   std::exception_ptr failure;
@@ -629,29 +634,34 @@ void Simulation::take_step(bool defer_kick) {
     const auto [begin, end] = share(n, t, count);
     const Kinematics before(p);  // a rebuild re-orders (and so re-allocates) the arrays
     // In chunks that fit L1 together, so that the packing reads what the kick just wrote.
-    FirstHalf mine{0.0, std::numeric_limits<double>::infinity(), 0.0};
+    FirstHalf mine{0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0};
     for (std::size_t c = begin; c < end; c += kKickChunk) {
       const std::size_t e = std::min(end, c + kKickChunk);
       const FirstHalf f = first_half(before, c, e);
       mine.max_speed_sq = std::max(mine.max_speed_sq, f.max_speed_sq);
       mine.min_radius = std::min(mine.min_radius, f.min_radius);
       mine.owed_check += f.owed_check;
+      mine.position_check += f.position_check;
       if (resync) p.resync_inverses(c, e);
       if (pack) kernels::pack_particles(p.view(), c, e, packed_.data());
     }
     first_of[t] = mine;
 #pragma omp barrier
     // Every thread combines the same partial results in the same order and so decides alike.
-    double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity(), owed_check = 0.0;
+    double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity(), owed_check = 0.0,
+           position_check = 0.0;
     for (int u = 0; u < count; ++u) {
       max_speed_sq = std::max(max_speed_sq, first_of[u].max_speed_sq);
       my_smallest = std::min(my_smallest, first_of[u].min_radius);
       owed_check += first_of[u].owed_check;
+      position_check += first_of[u].position_check;
     }
     // A non-finite velocity of the owed kick ends the previous step's run before any kernel
-    // sees a position moved by it, as the check at the end of that step would have.
-    if (!std::isfinite(owed_check)) {
-      if (t == 0) owed_finite = false;
+    // sees a position moved by it, as the check at the end of that step would have. A
+    // non-finite position ends this step: its pairs would read as apart (a NaN overlap is not
+    // > 0), so no force or velocity would ever show it.
+    if (!std::isfinite(owed_check) || !std::isfinite(position_check)) {
+      if (t == 0) failed_in_first_half = std::isfinite(owed_check) ? 2 : 1;
       return;
     }
     const double my_travel = std::sqrt(max_speed_sq) * dt;
@@ -683,7 +693,8 @@ void Simulation::take_step(bool defer_kick) {
   } else {
     body(0, 1);
   }
-  if (!owed_finite) throw_non_finite();
+  if (failed_in_first_half == 1) throw_non_finite();
+  if (failed_in_first_half == 2) throw_non_finite(steps_ + 1, time_ + dt);
   if (failure) std::rethrow_exception(failure);
   if (!stale) {
     pairs_.note_step(travel, factor);

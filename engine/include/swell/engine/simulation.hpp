@@ -159,7 +159,8 @@ class Simulation {
   void settle();  // applies an owed second half kick, with its finiteness check
   // Throws the NumericalError of a non-finite velocity found after step steps_, naming the first
   // particle (in memory order) whose position or velocity is not finite.
-  [[noreturn]] void throw_non_finite() const;
+  [[noreturn]] void throw_non_finite() const;  // at the current step and time
+  [[noreturn]] void throw_non_finite(std::int64_t step, double time) const;
 
   Config config_;
   KernelKind kernel_;

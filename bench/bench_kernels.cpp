@@ -110,6 +110,29 @@ void BM_SimdKernel(benchmark::State& state) {
   state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The packed kernel on lists too long for the caches. range(1) = 0: every pair has its own two
+// particles, so a pair streams its particles' rows, history and results (about 530 bytes);
+// 1: all pairs share the particles of the first 512 pairs (in L1/L2), so only the pairs'
+// history and results stream. Tells which of the two costs a large system its flat time per
+// particle-step (docs/benchmarks.md, "Time per particle-step at nu = 0.64").
+void BM_SimdKernelLong(benchmark::State& state) {
+  const auto m = static_cast<std::size_t>(state.range(0));
+  Contacts c(m);
+  if (state.range(1) != 0)
+    for (std::size_t k = 0; k < m; ++k) c.i[k] = static_cast<std::int32_t>(2 * (k % 512)), c.j[k] = c.i[k] + 1;
+  const ContactParams p = params();
+  std::vector<double, Aligned64<double>> packed(kPackedStride * c.p[0].size());
+  ParticleView particles = c.particles();
+  pack_particles(particles, c.p[0].size(), packed.data());
+  particles.packed = packed.data();
+  for (auto _ : state) {
+    contact_loop_simd(SimdArch::Best, particles, c.pairs(), c.history(), c.results(), 0, m, 1.0, p, 1e-7);
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(state.range(1) != 0 ? "512 pairs' particles" : "own particles");
+  state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 // The same with OpenMP threads over batch-aligned chunks, as the engine splits the pairs.
 void BM_SimdKernelThreads(benchmark::State& state) {
   const auto m = static_cast<std::size_t>(state.range(0));
@@ -149,6 +172,7 @@ void BM_PackParticles(benchmark::State& state) {
 BENCHMARK(BM_PackParticles)->Arg(1728);
 BENCHMARK(BM_SimdKernelThreads)->Args({7000, 1})->Args({7000, 2})->UseRealTime();
 BENCHMARK(BM_ReferenceKernel)->Arg(7000);
+BENCHMARK(BM_SimdKernelLong)->ArgsProduct({{1000, 7000, 50000, 400000}, {0, 1}});
 BENCHMARK(BM_SimdKernel)
     ->Args({7000, static_cast<int>(SimdArch::Best), 0})
     ->Args({7000, static_cast<int>(SimdArch::Best), 1})

@@ -12,35 +12,17 @@ set -euo pipefail
 a="$1" b="$2" rounds="${3:-4}" filter="${4:-BM_StepState/.*/simd/threads:1}"
 name=ab_steps
 source "$(dirname "${BASH_SOURCE[0]}")/ab_common.sh"
-results="$(mktemp)"
-trap 'rm -f "$results"' EXIT
+out="$(mktemp -d)"
+trap 'rm -rf "$out"' EXIT
+run() {  # binary file
+  taskset -c "${CORE:-0}" "$1" --benchmark_filter="$filter" 2>/dev/null | awk '/^BM_/ {print $1, $2}' > "$2"
+}
 for r in $(seq "$rounds"); do
-  order="A B"; (( r % 2 == 0 )) && order="B A"
-  for side in $order; do
-    bin="$a"; [[ $side == B ]] && bin="$b"
-    taskset -c "${CORE:-0}" "$bin" --benchmark_filter="$filter" 2>/dev/null |
-      awk -v side="$side" '/^BM_/ {print side, $1, $2}' >> "$results"
-    echo "ab_steps: round $r/$rounds, $side done" >&2
-  done
+  if (( r % 2 )); then run "$a" "$out/a" && run "$b" "$out/b"; else run "$b" "$out/b" && run "$a" "$out/a"; fi
+  # One line per benchmark: its time in A and in B this round.
+  join <(sort "$out/a") <(sort "$out/b") >> "$out/pairs"
+  echo "ab_steps: round $r/$rounds done" >&2
 done
-# Per benchmark: the median of each build's times, and the geometric mean of each round's A/B
-# (the two runs of a round are a minute apart at most, so that they more often see the machine
-# in the same state), then each round's ratio.
-/usr/bin/python3 - "$results" <<'PY'
-import collections, math, sys
-times = collections.defaultdict(lambda: {"A": [], "B": []})
-for line in open(sys.argv[1]):
-    side, name, t = line.split()
-    times[name][side].append(float(t))
-def median(v):
-    v = sorted(v)
-    n = len(v)
-    return v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2
-print(f"{'benchmark (ns per step, median)':48s} {'A':>9s} {'B':>9s} {'A/B':>7s} {'A/B geo':>8s}  rounds")
-for name in sorted(times):
-    a, b = times[name]["A"], times[name]["B"]
-    ratios = [x / y for x, y in zip(a, b)]
-    g = math.exp(sum(map(math.log, ratios)) / len(ratios))
-    each = " ".join(f"{x:.2f}" for x in ratios)
-    print(f"{name.split('/min_time')[0]:48s} {median(a):9.0f} {median(b):9.0f} {median(a) / median(b):7.3f} {g:8.3f}  {each}")
-PY
+# The two runs of a round are a minute apart at most, so that their ratio more often sees the
+# machine in one state than the ratio of the medians does; both are printed.
+/usr/bin/python3 "$(dirname "${BASH_SOURCE[0]}")/ab_report.py" "$out/pairs" --ratio-of-medians

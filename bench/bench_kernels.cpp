@@ -84,18 +84,10 @@ void BM_ReferenceKernel(benchmark::State& state) {
   state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-void BM_SimdKernel(benchmark::State& state) {
-  const auto m = static_cast<std::size_t>(state.range(0));
-  const auto arch = static_cast<SimdArch>(state.range(1));
-  if (!simd_available(arch)) {
-    state.SkipWithError("architecture not compiled in");
-    return;
-  }
-  Contacts c(m);
+// The SIMD loop over the m contacts of `c`, their particles read from a packed copy (packed once,
+// outside the timing; its cost per step is BM_PackParticles) or gathered from the arrays.
+void time_simd_kernel(benchmark::State& state, Contacts& c, std::size_t m, SimdArch arch, bool use_packed) {
   const ContactParams p = params();
-  // range(2) = 1: particles read from the packed copy (packed once, outside the timing; its
-  // cost per step is BM_PackParticles), 0: gathered from the arrays.
-  const bool use_packed = state.range(2) != 0;
   std::vector<double, Aligned64<double>> packed(kPackedStride * c.p[0].size());
   ParticleView particles = c.particles();
   if (use_packed) {
@@ -106,8 +98,21 @@ void BM_SimdKernel(benchmark::State& state) {
     contact_loop_simd(arch, particles, c.pairs(), c.history(), c.results(), 0, m, 1.0, p, 1e-7);
     benchmark::ClobberMemory();
   }
-  state.SetLabel(std::string(simd_name(arch)) + (use_packed ? " packed" : " gathers"));
   state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_SimdKernel(benchmark::State& state) {
+  const auto m = static_cast<std::size_t>(state.range(0));
+  const auto arch = static_cast<SimdArch>(state.range(1));
+  if (!simd_available(arch)) {
+    state.SkipWithError("architecture not compiled in");
+    return;
+  }
+  Contacts c(m);
+  // range(2) = 1: particles read from the packed copy, 0: gathered from the arrays.
+  const bool use_packed = state.range(2) != 0;
+  time_simd_kernel(state, c, m, arch, use_packed);
+  state.SetLabel(std::string(simd_name(arch)) + (use_packed ? " packed" : " gathers"));
 }
 
 // The packed kernel on lists too long for the caches. range(1) = 0: every pair has its own two
@@ -120,17 +125,8 @@ void BM_SimdKernelLong(benchmark::State& state) {
   Contacts c(m);
   if (state.range(1) != 0)
     for (std::size_t k = 0; k < m; ++k) c.i[k] = static_cast<std::int32_t>(2 * (k % 512)), c.j[k] = c.i[k] + 1;
-  const ContactParams p = params();
-  std::vector<double, Aligned64<double>> packed(kPackedStride * c.p[0].size());
-  ParticleView particles = c.particles();
-  pack_particles(particles, c.p[0].size(), packed.data());
-  particles.packed = packed.data();
-  for (auto _ : state) {
-    contact_loop_simd(SimdArch::Best, particles, c.pairs(), c.history(), c.results(), 0, m, 1.0, p, 1e-7);
-    benchmark::ClobberMemory();
-  }
+  time_simd_kernel(state, c, m, SimdArch::Best, true);
   state.SetLabel(state.range(1) != 0 ? "512 pairs' particles" : "own particles");
-  state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(m), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // The same with OpenMP threads over batch-aligned chunks, as the engine splits the pairs.

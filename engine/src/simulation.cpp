@@ -608,7 +608,7 @@ void Simulation::take_step(bool defer_kick) {
   const int threads = part_boundary() < pairs_.size() ? std::min(threads_, kParts) : 1;
   FirstHalf first_of[kParts];
   double largest_of[kParts] = {0.0, 0.0}, check_of[kParts] = {0.0, 0.0};
-  int failed_in_first_half = 0;  // 1: the owed kick's velocities, 2: a new position
+  double owed_check = 0.0, position_check = 0.0;  // the first half's checks, as thread 0 combined them
   const PairList::Bounds bounds = pairs_.bounds();
   bool stale = false;  // the decisions of thread 0, which all threads make alike
   std::exception_ptr failure;
@@ -648,22 +648,20 @@ void Simulation::take_step(bool defer_kick) {
     first_of[t] = mine;
 #pragma omp barrier
     // Every thread combines the same partial results in the same order and so decides alike.
-    double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity(), owed_check = 0.0,
-           position_check = 0.0;
+    double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity(), my_owed = 0.0,
+           my_positions = 0.0;
     for (int u = 0; u < count; ++u) {
       max_speed_sq = std::max(max_speed_sq, first_of[u].max_speed_sq);
       my_smallest = std::min(my_smallest, first_of[u].min_radius);
-      owed_check += first_of[u].owed_check;
-      position_check += first_of[u].position_check;
+      my_owed += first_of[u].owed_check;
+      my_positions += first_of[u].position_check;
     }
+    if (t == 0) owed_check = my_owed, position_check = my_positions;
     // A non-finite velocity of the owed kick ends the previous step's run before any kernel
     // sees a position moved by it, as the check at the end of that step would have. A
     // non-finite position ends this step: its pairs would read as apart (a NaN overlap is not
     // > 0), so no force or velocity would ever show it.
-    if (!std::isfinite(owed_check) || !std::isfinite(position_check)) {
-      if (t == 0) failed_in_first_half = std::isfinite(owed_check) ? 2 : 1;
-      return;
-    }
+    if (!std::isfinite(my_owed) || !std::isfinite(my_positions)) return;
     const double my_travel = std::sqrt(max_speed_sq) * dt;
     const bool my_stale = bounds.stale_after(my_travel, factor);
     if (t == 0) smallest = my_smallest, travel = my_travel, stale = my_stale;
@@ -693,8 +691,8 @@ void Simulation::take_step(bool defer_kick) {
   } else {
     body(0, 1);
   }
-  if (failed_in_first_half == 1) throw_non_finite();
-  if (failed_in_first_half == 2) throw_non_finite(steps_ + 1, time_ + dt);
+  if (!std::isfinite(owed_check)) throw_non_finite();
+  if (!std::isfinite(position_check)) throw_non_finite(steps_ + 1, time_ + dt);
   if (failure) std::rethrow_exception(failure);
   if (!stale) {
     pairs_.note_step(travel, factor);

@@ -1,5 +1,6 @@
 // swell sweep: runs every case as its own process, skips complete cases on a rerun, reruns
-// incomplete ones, and refuses a bad sweep before starting anything.
+// incomplete ones or ones whose config changed, runs a case shared by several sweeps once, and
+// refuses a bad sweep before starting anything.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -29,6 +30,11 @@ Outcome sweep(const std::string& file, const std::string& out_dir, const std::ve
   return swell::testing::run_swell_in(scratch(), args, env);
 }
 
+std::string run_id_of(const fs::path& file) {  // random per run: equal ids mean one run's copies
+  swell::h5::Handle f = swell::h5::open_file(file.string());
+  return swell::h5::read_attribute_string(f.get(), "run_id");
+}
+
 std::string status_of(const fs::path& file) {
   swell::h5::Handle f = swell::h5::open_file(file.string());
   swell::h5::Handle s = swell::h5::open_group(f.get(), "summary");
@@ -41,18 +47,24 @@ const char* kTiny =
     "[system]\nn_per_side = 3\nbox_length = 0.00625\n[growth]\ntarget_volume_fraction = 0.07\n"
     "[output]\ninterval = 0.002\n";
 
+// A fresh directory for one test, holding the tiny base config tiny.toml.
+fs::path test_dir(const std::string& name) {
+  const fs::path dir = scratch() / name;
+  fs::create_directories(dir);
+  write(dir / "tiny.toml", kTiny);
+  return dir;
+}
+
 }  // namespace
 
 TEST(Sweep, RunsEveryCaseAndSkipsCompleteOnesOnRerun) {
-  const fs::path dir = scratch() / "sweep1";
-  fs::create_directories(dir);
-  write(dir / "tiny.toml", kTiny);
+  const fs::path dir = test_dir("sweep1");
   write(dir / "sweep.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.01, 0.5, 2.0]\n"
                             "set = [\"rolling.mu=0.05\"]\n");
   const fs::path out = dir / "out";
   Outcome r = sweep((dir / "sweep.toml").string(), out.string());
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_THAT(r.out, HasSubstr("3 cases, 3 run now, 0 failed"));
+  EXPECT_THAT(r.out, HasSubstr("3 cases, 3 run now, 0 copied, 0 failed"));
   for (const char* name : {"sliding.mu_0.01", "sliding.mu_0.5", "sliding.mu_2"}) {
     ASSERT_TRUE(fs::exists(out / (std::string(name) + ".h5"))) << name;
     EXPECT_EQ(status_of(out / (std::string(name) + ".h5")), "completed");
@@ -80,10 +92,62 @@ TEST(Sweep, RunsEveryCaseAndSkipsCompleteOnesOnRerun) {
   EXPECT_EQ(status_of(out / "sliding.mu_2.h5"), "completed");
 }
 
+// A changed base file changes every case's config: none of the old outputs counts as done.
+TEST(Sweep, CasesRunAgainWhenTheBaseConfigChanged) {
+  const fs::path dir = test_dir("sweep_changed");
+  write(dir / "sweep.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.1, 0.2]\n");
+  const fs::path out = dir / "out";
+  Outcome r = sweep((dir / "sweep.toml").string(), out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string before = run_id_of(out / "sliding.mu_0.1.h5");
+  write(dir / "tiny.toml", std::string(kTiny) + "[disorder]\nseed = 7\n");
+  r = sweep((dir / "sweep.toml").string(), out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("2 cases, 2 run now, 0 copied"));
+  EXPECT_NE(run_id_of(out / "sliding.mu_0.1.h5"), before);
+}
+
+// Two sweeps that share a case (the study's two sweeps share mu = 1, mu_r = mu_o = 0.1, written
+// with their overrides in another order) run it once; a rerun restores a deleted copy from the
+// other sweep's output without running it.
+TEST(Sweep, SeveralSweepsRunTheCaseTheyShareOnce) {
+  const fs::path dir = test_dir("sweep_shared");
+  write(dir / "friction.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.5, 1.0]\n"
+                               "set = [\"rolling.mu=0.1\"]\n");
+  write(dir / "rolling.toml", "base = \"tiny.toml\"\nparameter = \"rolling.mu\"\nvalues = [0.0, 0.1]\n"
+                              "set = [\"sliding.mu=1.0\"]\n");
+  const fs::path out = dir / "out";
+  Outcome r = swell::testing::run_swell_in(
+      scratch(), {"sweep", (dir / "friction.toml").string(), (dir / "rolling.toml").string(), "-j", "2", "-o", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("friction.toml: 2 cases, 2 run now, 0 copied, 0 failed"));
+  EXPECT_THAT(r.out, HasSubstr("rolling.toml: 2 cases, 1 run now, 1 copied, 0 failed"));
+  EXPECT_THAT(r.err, HasSubstr("rolling/rolling.mu_0.1 is the same run as friction/sliding.mu_1: output copied"));
+  const fs::path shared = out / "friction" / "sliding.mu_1.h5", copy = out / "rolling" / "rolling.mu_0.1.h5";
+  ASSERT_EQ(status_of(copy), "completed");
+  EXPECT_EQ(run_id_of(copy), run_id_of(shared));
+  EXPECT_NE(run_id_of(out / "rolling" / "rolling.mu_0.h5"), run_id_of(shared));
+
+  fs::remove(shared);
+  r = swell::testing::run_swell_in(
+      scratch(), {"sweep", (dir / "friction.toml").string(), (dir / "rolling.toml").string(), "-o", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("friction.toml: 2 cases, 0 run now, 1 copied, 0 failed"));
+  EXPECT_THAT(r.out, HasSubstr("rolling.toml: 2 cases, 0 run now, 0 copied, 0 failed"));
+  EXPECT_EQ(run_id_of(shared), run_id_of(copy));
+
+  // Two sweep files with the same stem would write into one directory.
+  fs::create_directories(dir / "other");
+  fs::copy_file(dir / "friction.toml", dir / "other" / "friction.toml");
+  write(dir / "other" / "tiny.toml", kTiny);
+  r = swell::testing::run_swell_in(scratch(), {"sweep", (dir / "friction.toml").string(),
+                                               (dir / "other" / "friction.toml").string(), "-o", out.string()});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("would both write into"));
+}
+
 TEST(Sweep, BadCaseIsRefusedBeforeAnythingRuns) {
-  const fs::path dir = scratch() / "sweep2";
-  fs::create_directories(dir);
-  write(dir / "tiny.toml", kTiny);
+  const fs::path dir = test_dir("sweep2");
   write(dir / "sweep.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.5, -1.0]\n");
   const fs::path out = dir / "out";
   Outcome r = sweep((dir / "sweep.toml").string(), out.string());
@@ -99,9 +163,7 @@ TEST(Sweep, BadCaseIsRefusedBeforeAnythingRuns) {
 
 // Memory is checked per case and for the cases that run at once (-j 2 here), before any starts.
 TEST(Sweep, CasesThatDoNotFitInMemoryAreRefusedBeforeAnythingRuns) {
-  const fs::path dir = scratch() / "sweep_memory";
-  fs::create_directories(dir);
-  write(dir / "tiny.toml", kTiny);
+  const fs::path dir = test_dir("sweep_memory");
   write(dir / "huge.toml", "base = \"tiny.toml\"\nparameter = \"system.n_per_side\"\nvalues = [3, 1000]\n"
                            "set = [\"system.box_length=2.5\"]\n");
   const fs::path out = dir / "out";

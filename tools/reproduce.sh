@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Reproduces the study: both sweeps, the fit of every run, every figure, and docs/reproduction.md.
-#   bash tools/reproduce.sh                 # the real study: 12 runs of N = 1728 (tens of minutes)
+# Reproduces the study: both sweeps (11 runs: one case is in both), the fit of every run, every figure, and docs/reproduction.md.
+#   bash tools/reproduce.sh                 # the real study: 11 runs of N = 1728 (tens of minutes)
 #   bash tools/reproduce.sh --tiny --out DIR --report DIR/report.md   # N = 27, seconds (for tests)
 # Options: --jobs N (cases at once, default: cores), --out DIR (runs and figures, default out/),
 #          environment SWELL_BUILD: the build directory (default build/),
@@ -36,8 +36,9 @@ fi
 figures="$out/figures"
 [[ "$report" == "$root/docs/reproduction.md" ]] && figures="$root/docs/figures"
 SECONDS=0
-"$swell" sweep "$root/examples/sweep_friction.toml" -j "$jobs" -o "$out/sweep_friction" "${extra[@]}"
-"$swell" sweep "$root/examples/sweep_rolling.toml" -j "$jobs" -o "$out/sweep_rolling" "${extra[@]}"
+# Both sweeps in one pool (no core idles between them), into $out/sweep_friction and
+# $out/sweep_rolling; their shared case (mu = 1, mu_r = mu_o = 0.1) runs once and is copied.
+"$swell" sweep "$root/examples/sweep_friction.toml" "$root/examples/sweep_rolling.toml" -j "$jobs" -o "$out" "${extra[@]}"
 /usr/bin/python3 "$root/tools/plot_sweep.py" --parameter sliding.mu --prefix sweep_friction --output-dir "$figures" \
   --fit-tool "$fit" "$out"/sweep_friction/*.h5 > /dev/null
 /usr/bin/python3 "$root/tools/plot_sweep.py" --parameter rolling.mu --prefix sweep_rolling --output-dir "$figures" \

@@ -40,6 +40,7 @@ def load(path, parameter):
             "p": s["pressure"][()][g],
             "e": s["void_ratio"][()][g],
             "phi_f": float(f["parameters"]["normal"].attrs["phi_f"]),
+            "run_id": f.attrs["run_id"],  # shared by a run's copies (swell sweep copies a shared case)
             "wall": float(f["summary"].attrs["wall_time"]),
             "steps": int(f["summary"].attrs["steps"]),
             "final_p": float(f["summary"].attrs["pressure"]),
@@ -175,7 +176,8 @@ def main():
                            ARGS.fit_tool)
     rolling, rr = section("Rolling and torsion sweep (mu_r = mu_o, at mu = 1)", "mu_r", "rolling.mu", ARGS.rolling,
                           ARGS.figures, ARGS.fit_tool)
-    runs = fr + rr
+    runs = list({r["run_id"]: r for r in fr + rr}.values())  # a case in both sweeps ran once
+    copies = len(fr) + len(rr) - len(runs)
     cpu = sum(r["wall"] for r in runs)
     text = ["# Reproduction of the swelling study", "",
             "Made by `tools/reproduce.sh`: both sweeps (`examples/sweep_friction.toml`, `examples/sweep_rolling.toml`), "
@@ -183,7 +185,9 @@ def main():
             "(`tools/reproduction_report.py`).", "",
             f"Wall time of this invocation of `tools/reproduce.sh`: **{ARGS.wall_time:.0f} s** (runs whose complete "
             f"output existed were skipped). The {len(runs)} runs' own wall times add up to {cpu:.0f} s "
-            f"({sum(r['steps'] for r in runs)} steps; each run on one core, cases two at a time on two cores).", "",
+            f"({sum(r['steps'] for r in runs)} steps; each run on one core, cases two at a time on two cores)" +
+            (f"; {copies} output{'s are copies' if copies > 1 else ' is a copy'} of the same case in the other sweep"
+             if copies else "") + ".", "",
             friction, rolling]
     if ARGS.notes and os.path.exists(ARGS.notes):
         text += [open(ARGS.notes).read()]

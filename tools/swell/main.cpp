@@ -1,4 +1,4 @@
-// The swell command line: `swell run CONFIG.toml ...`, `swell resume CHECKPOINT.h5`, `swell sweep SWEEP.toml`, `swell info OUT.h5`.
+// The swell command line: `swell run CONFIG.toml ...`, `swell resume CHECKPOINT.h5`, `swell sweep SWEEP.toml...`, `swell info OUT.h5`.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <omp.h>
@@ -50,10 +50,14 @@ int main(int argc, char** argv) {
   info_cmd->add_option("file", info_file, "HDF5 file written by swell run")->required();
 
   swell::cli::SweepArgs sweep;
-  CLI::App* sweep_cmd = app.add_subcommand("sweep", "run the cases of a sweep file as parallel processes");
-  sweep_cmd->add_option("sweep", sweep.sweep, "sweep file (TOML: base, parameter, values, set)")->required();
+  CLI::App* sweep_cmd = app.add_subcommand("sweep", "run the cases of sweep files as parallel processes");
+  sweep_cmd->add_option("sweeps", sweep.sweeps,
+                        "sweep files (TOML: base, parameter, values, set); the cases of all run in one pool, and a "
+                        "case with the same config as another is run once and its output copied")
+      ->required();
   sweep_cmd->add_option("-j,--jobs", sweep.jobs, "cases run at once (default: one per core)")->check(CLI::PositiveNumber);
-  sweep_cmd->add_option("-o,--output-dir", sweep.output_dir, "directory of the case files (default: out/SWEEP stem)");
+  sweep_cmd->add_option("-o,--output-dir", sweep.output_dir, "directory of the case files (default: out/SWEEP stem); with several sweep files, each "
+                        "writes into DIR/SWEEP stem (default DIR: out)");
   sweep_cmd->add_option("--set", sweep.overrides, "override a config key in every case (repeatable)");
   sweep_cmd->add_option("--kernel", sweep.kernel, "contact kernel of every case")->default_val("simd");
   sweep_cmd->add_flag("--force", sweep.force, "rerun cases whose complete output exists");

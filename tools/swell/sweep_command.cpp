@@ -40,19 +40,28 @@ std::string value_text(const toml::node& node) {
   throw ConfigError("sweep: values must be numbers, booleans or strings");
 }
 
-// A run's file is complete when its summary says so and it was made with the same overrides.
-bool complete(const fs::path& file, const std::vector<std::string>& overrides) {
+// A run's file is complete when its summary says so and it was made from the same config (all
+// keys resolved, so a changed base file counts) with the same kernel.
+bool complete(const fs::path& file, const std::string& config_text, const std::string& kernel) {
   if (!fs::exists(file)) return false;
   try {
     h5::Handle f = h5::open_file(file.string());
     h5::Handle summary = h5::open_group(f.get(), "summary");
     if (h5::read_attribute_string(summary.get(), "status") != "completed") return false;
-    std::string expected;
-    for (const auto& o : overrides) expected += (expected.empty() ? "" : "\n") + o;
-    return h5::read_attribute_string(f.get(), "overrides") == expected;
+    return h5::read_attribute_string(f.get(), "config") == config_text &&
+           h5::read_attribute_string(f.get(), "kernel") == kernel;
   } catch (const std::exception&) {
     return false;
   }
+}
+
+// Copies a complete output through a temporary name, so that an interruption leaves no file
+// that could pass for complete; the log says where it came from.
+void copy_output(const fs::path& from, const fs::path& to, const fs::path& log) {
+  const fs::path part = to.string() + ".part";
+  fs::copy_file(from, part, fs::copy_options::overwrite_existing);
+  fs::rename(part, to);
+  std::ofstream(log) << "not run: the same config and kernel as " << from.string() << ", whose output was copied\n";
 }
 
 // The last progress line of a case's log, shortened for the sweep's status display.
@@ -118,6 +127,7 @@ SweepPlan read_sweep(const std::string& path, const std::vector<std::string>& ex
       const Config config = parse_config(base_text, c.overrides, plan.base_config);
       check_memory(config);
       c.estimated_bytes = estimated_run_bytes(config);
+      c.config_text = to_toml(config);
     } catch (const ConfigError& e) {
       throw ConfigError(fmt::format("sweep {} case '{}': {}", path, c.name, e.what()));
     }
@@ -125,58 +135,125 @@ SweepPlan read_sweep(const std::string& path, const std::vector<std::string>& ex
   return plan;
 }
 
+namespace {
+
+// One case of one of the sweeps, where its files go, and what this invocation does with it.
+struct Job {
+  std::size_t sweep, index;
+  std::string label;  // the case name, prefixed by its sweep's stem when there are several
+  fs::path file, log;
+  enum class Action { Skip, Run, Copy } action = Action::Run;
+  std::size_t source = 0;  // for Copy: the job whose output it gets (run now or complete already)
+  bool done = false, failed = false;
+};
+
+fs::path sweep_dir(const SweepArgs& args, const std::string& sweep) {
+  const fs::path stem = fs::path(sweep).stem();
+  if (args.sweeps.size() == 1) return args.output_dir.empty() ? fs::path("out") / stem : fs::path(args.output_dir);
+  return (args.output_dir.empty() ? fs::path("out") : fs::path(args.output_dir)) / stem;
+}
+
+// Decides each job's action: skipped when its complete output exists, a copy when another job
+// with the same config is complete or runs now (the first in order runs), run otherwise.
+void plan_actions(std::vector<Job>& jobs, const std::vector<SweepPlan>& plans, const SweepArgs& args) {
+  auto config_of = [&](const Job& j) -> const std::string& { return plans[j.sweep].cases[j.index].config_text; };
+  for (auto& j : jobs)
+    if (!args.force && complete(j.file, config_of(j), args.kernel)) j.action = Job::Action::Skip;
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    if (jobs[k].action == Job::Action::Skip) continue;
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      if (i == k || config_of(jobs[i]) != config_of(jobs[k])) continue;
+      // the same run: copy from a complete one, else from the first of the group that runs
+      if (jobs[i].action == Job::Action::Skip || (i < k && jobs[i].action == Job::Action::Run)) {
+        jobs[k].action = Job::Action::Copy;
+        jobs[k].source = i;
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace
+
 int sweep_command(const SweepArgs& args) {
-  SweepPlan plan;
+  std::vector<SweepPlan> plans;
   try {
-    plan = read_sweep(args.sweep, args.overrides);
+    for (const auto& file : args.sweeps) plans.push_back(read_sweep(file, args.overrides));
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "swell: %s\n", e.what());
     return 2;
   }
-  const fs::path dir = args.output_dir.empty() ? fs::path("out") / fs::path(args.sweep).stem() : fs::path(args.output_dir);
-  fs::create_directories(dir);
+  std::vector<fs::path> dirs;
+  for (const auto& file : args.sweeps) {
+    dirs.push_back(sweep_dir(args, file));
+    const fs::path key = fs::absolute(dirs.back()).lexically_normal();
+    for (std::size_t k = 0; k + 1 < dirs.size(); ++k)
+      if (fs::absolute(dirs[k]).lexically_normal() == key) {
+        std::fprintf(stderr, "swell: sweeps %s and %s would both write into %s (file stems must differ)\n",
+                     args.sweeps[k].c_str(), file.c_str(), dirs.back().c_str());
+        return 2;
+      }
+  }
+  for (const auto& d : dirs) fs::create_directories(d);
   const std::string self = fs::read_symlink("/proc/self/exe").string();
   const int jobs = args.jobs > 0 ? args.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  struct Running {
-    pid_t pid;
-    std::size_t index;
-  };
-  std::vector<std::size_t> todo;
-  for (std::size_t k = 0; k < plan.cases.size(); ++k) {
-    const fs::path file = dir / (plan.cases[k].name + ".h5");
-    if (!args.force && complete(file, plan.cases[k].overrides)) {
-      std::fprintf(stderr, "swell sweep: %s done already (%s), skipped\n", plan.cases[k].name.c_str(), file.c_str());
-      continue;
+  std::vector<Job> all;
+  for (std::size_t s = 0; s < plans.size(); ++s)
+    for (std::size_t k = 0; k < plans[s].cases.size(); ++k) {
+      const std::string& name = plans[s].cases[k].name;
+      const std::string label = plans.size() > 1 ? fs::path(args.sweeps[s]).stem().string() + "/" + name : name;
+      all.push_back({s, k, label, dirs[s] / (name + ".h5"), dirs[s] / (name + ".log")});
     }
-    todo.push_back(k);
+  plan_actions(all, plans, args);
+  std::vector<std::size_t> todo;
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    if (all[k].action == Job::Action::Skip)
+      std::fprintf(stderr, "swell sweep: %s done already (%s), skipped\n", all[k].label.c_str(), all[k].file.c_str());
+    if (all[k].action == Job::Action::Run) todo.push_back(k);
   }
   // The cases run `jobs` at a time: the largest `jobs` of them must fit together.
   try {
     std::vector<double> sizes;
-    for (const auto k : todo) sizes.push_back(plan.cases[k].estimated_bytes);
+    for (const auto k : todo) sizes.push_back(plans[all[k].sweep].cases[all[k].index].estimated_bytes);
     std::sort(sizes.rbegin(), sizes.rend());
     double together = 0;
     for (std::size_t k = 0; k < sizes.size() && k < static_cast<std::size_t>(jobs); ++k) together += sizes[k];
     if (const auto limit = available_memory())
-      check_memory(together, *limit, fmt::format("sweep {}: {} cases at once (-j {})", args.sweep,
+      check_memory(together, *limit, fmt::format("sweep {}: {} cases at once (-j {})", args.sweeps.front(),
                                                  std::min<std::size_t>(sizes.size(), jobs), jobs));
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "swell: %s\n", e.what());
     return 2;
   }
+  // Copies whose source is complete already need no wait.
+  auto copy_from = [&](std::size_t source) {
+    for (auto& j : all)
+      if (j.action == Job::Action::Copy && j.source == source && !j.done) {
+        copy_output(all[source].file, j.file, j.log);
+        j.done = true;
+        if (!args.quiet)
+          std::fprintf(stderr, "swell sweep: %s is the same run as %s: output copied\n", j.label.c_str(),
+                       all[source].label.c_str());
+      }
+  };
+  for (std::size_t k = 0; k < all.size(); ++k)
+    if (all[k].action == Job::Action::Skip) copy_from(k);
 
   std::signal(SIGINT, on_sweep_signal);
   std::signal(SIGTERM, on_sweep_signal);
+  struct Running {
+    pid_t pid;
+    std::size_t job;
+  };
   std::vector<Running> running;
   std::size_t next = 0;
-  int failures = 0;
   const auto start = std::chrono::steady_clock::now();
   auto last_report = start;
   while (next < todo.size() || !running.empty()) {
     while (!g_sweep_stop && next < todo.size() && static_cast<int>(running.size()) < jobs) {
-      const SweepCase& c = plan.cases[todo[next]];
-      const fs::path file = dir / (c.name + ".h5"), log = dir / (c.name + ".log");
-      std::vector<std::string> argv_s = {self, "run", plan.base_config, "-o", file.string(), "--force",
+      Job& job = all[todo[next]];
+      const SweepCase& c = plans[job.sweep].cases[job.index];
+      std::vector<std::string> argv_s = {self, "run", plans[job.sweep].base_config, "-o", job.file.string(), "--force",
                                          "--threads", "1", "--kernel", args.kernel};
       for (const auto& o : c.overrides) argv_s.insert(argv_s.end(), {"--set", o});
       std::vector<char*> argv;
@@ -185,16 +262,16 @@ int sweep_command(const SweepArgs& args) {
       posix_spawn_file_actions_t io;
       posix_spawn_file_actions_init(&io);
       posix_spawn_file_actions_addopen(&io, 1, "/dev/null", O_WRONLY, 0);
-      posix_spawn_file_actions_addopen(&io, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      posix_spawn_file_actions_addopen(&io, 2, job.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       pid_t pid;
       const int rc = posix_spawn(&pid, self.c_str(), &io, nullptr, argv.data(), environ);
       posix_spawn_file_actions_destroy(&io);
       if (rc != 0) {
-        std::fprintf(stderr, "swell sweep: cannot start case %s\n", c.name.c_str());
-        ++failures;
+        std::fprintf(stderr, "swell sweep: cannot start case %s\n", job.label.c_str());
+        job.failed = true;
       } else {
         running.push_back({pid, todo[next]});
-        if (!args.quiet) std::fprintf(stderr, "swell sweep: %s started (log %s)\n", c.name.c_str(), log.c_str());
+        if (!args.quiet) std::fprintf(stderr, "swell sweep: %s started (log %s)\n", job.label.c_str(), job.log.c_str());
       }
       ++next;
     }
@@ -204,14 +281,16 @@ int sweep_command(const SweepArgs& args) {
     for (std::size_t k = 0; k < running.size();) {
       int status = 0;
       if (waitpid(running[k].pid, &status, WNOHANG) == running[k].pid) {
-        const SweepCase& c = plan.cases[running[k].index];
+        Job& job = all[running[k].job];
         const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
         if (code == 0) {
-          if (!args.quiet) std::fprintf(stderr, "swell sweep: %s completed\n", c.name.c_str());
+          job.done = true;
+          if (!args.quiet) std::fprintf(stderr, "swell sweep: %s completed\n", job.label.c_str());
+          copy_from(running[k].job);
         } else {
-          ++failures;
-          std::fprintf(stderr, "swell sweep: %s stopped with exit code %d (see %s)\n", c.name.c_str(), code,
-                       (dir / (c.name + ".log")).c_str());
+          job.failed = true;
+          std::fprintf(stderr, "swell sweep: %s stopped with exit code %d (see %s)\n", job.label.c_str(), code,
+                       job.log.c_str());
         }
         running.erase(running.begin() + static_cast<std::ptrdiff_t>(k));
       } else {
@@ -221,17 +300,28 @@ int sweep_command(const SweepArgs& args) {
     const auto now = std::chrono::steady_clock::now();
     if (!args.quiet && now - last_report > std::chrono::seconds(5) && !running.empty()) {
       last_report = now;
-      for (const auto& r : running) {
-        const std::string line = last_progress(dir / (plan.cases[r.index].name + ".log"));
-        std::fprintf(stderr, "  %-24s %s\n", plan.cases[r.index].name.c_str(), line.c_str());
-      }
+      for (const auto& r : running)
+        std::fprintf(stderr, "  %-24s %s\n", all[r.job].label.c_str(), last_progress(all[r.job].log).c_str());
     }
     if (g_sweep_stop && next < todo.size()) next = todo.size();  // start nothing more
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("%s", fmt::format("sweep {}: {} cases, {} run now, {} failed, {:.1f} s, outputs in {}\n", args.sweep,
-                                plan.cases.size(), todo.size(), failures, wall, dir.string())
-                        .c_str());
+  int failures = 0;
+  for (std::size_t s = 0; s < plans.size(); ++s) {
+    int cases = 0, ran = 0, copied = 0, failed = 0;
+    for (const auto& j : all) {
+      if (j.sweep != s) continue;
+      ++cases;
+      ran += j.action == Job::Action::Run;
+      copied += j.action == Job::Action::Copy && j.done;
+      // a copy whose source failed or was interrupted is missing too
+      failed += j.failed || (j.action == Job::Action::Copy && !j.done && all[j.source].failed);
+    }
+    failures += failed;
+    std::printf("%s", fmt::format("sweep {}: {} cases, {} run now, {} copied, {} failed, {:.1f} s, outputs in {}\n",
+                                  args.sweeps[s], cases, ran, copied, failed, wall, dirs[s].string())
+                          .c_str());
+  }
   if (g_sweep_stop) return 128 + g_sweep_stop.load();
   return failures ? 3 : 0;
 }

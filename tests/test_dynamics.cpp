@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <stdexcept>
 #include <set>
 #include <string>
 #include <vector>
@@ -575,6 +577,52 @@ TEST(Advance, NonFinitePositionFailsAtTheNextStepNamingTheParticle) {
       EXPECT_THAT(e.what(), ::testing::HasSubstr(expected)) << "fused = " << fused;
     }
   }
+}
+
+TEST(Advance, ParticlePropertiesSetByTheCallerAreCheckedBeforeTheNextStep) {
+  // What the step's own checks cannot see: a negative radius would grow as a negative number,
+  // a NaN mass or inverse inertia would reach the kicks, a repeated id would break every sum
+  // in id order. The next step(), advance() or refresh() refuses them, naming the particle,
+  // before changing anything.
+  swell::Simulation base(config_with(small_system(), {}));
+  base.advance(50);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const std::size_t k = 3;
+  struct Spoil {
+    std::string message;
+    std::function<void(swell::Particles&)> apply;
+  };
+  const Spoil spoils[] = {
+      {"radius = -", [&](swell::Particles& p) { p.radius[k] = -p.radius[k]; }},
+      {"radius = 0 ", [&](swell::Particles& p) { p.radius[k] = 0.0; }},
+      {"mass = nan", [&](swell::Particles& p) { p.mass[k] = nan; }},
+      {"inv_mass = inf", [&](swell::Particles& p) { p.inv_mass[k] = inf; }},
+      {"inv_inertia = nan", [&](swell::Particles& p) { p.inv_inertia[k] = nan; }},
+      {"ids must be 0..", [&](swell::Particles& p) { p.id[k] = p.id[k - 1]; }},
+  };
+  for (const Spoil& spoil : spoils)
+    for (const int how : {0, 1, 2}) {
+      swell::Simulation sim = base;
+      spoil.apply(sim.mutable_particles());
+      try {
+        if (how == 0) sim.step();
+        if (how == 1) sim.advance(5);
+        if (how == 2) sim.refresh();
+        ADD_FAILURE() << "no invalid_argument: " << spoil.message << ", how = " << how;
+      } catch (const std::invalid_argument& e) {
+        EXPECT_THAT(e.what(), ::testing::HasSubstr("particle 3 (id ")) << "how = " << how;
+        EXPECT_THAT(e.what(), ::testing::HasSubstr(spoil.message)) << "how = " << how;
+      }
+      EXPECT_EQ(sim.step_count(), base.step_count());
+      EXPECT_EQ(sim.time(), base.time());
+    }
+  // Put right, the run goes on.
+  swell::Simulation sim = base;
+  sim.mutable_particles().radius[k] *= -1.0;
+  EXPECT_THROW(sim.step(), std::invalid_argument);
+  sim.mutable_particles().radius[k] *= -1.0;
+  sim.step();
+  EXPECT_EQ(sim.step_count(), base.step_count() + 1);
 }
 
 TEST(Advance, NonFiniteVelocityFailsAtTheSameStepWithTheSameMessage) {

@@ -9,7 +9,10 @@
 #include <exception>
 #include <iterator>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "swell/engine/random.hpp"
 #include "swell/engine/stability.hpp"
@@ -557,6 +560,26 @@ void Simulation::settle() {
   if (!std::isfinite(finish_particles<false, true>(k, ForceSums{}, 0, particles_.size(), owed_half_))) throw_non_finite();
 }
 
+void Simulation::check_particles() {
+  if (!particles_unchecked_) return;
+  const Particles& p = particles_;
+  const std::size_t n = p.size();
+  auto fail = [&](std::size_t k, const std::string& what) {
+    throw std::invalid_argument(fmt::format("particles set by the caller: particle {} (id {}): {}", k, p.id[k], what));
+  };
+  std::vector<char> seen(n, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::pair<const char*, double> values[] = {
+        {"radius", p.radius[k]}, {"mass", p.mass[k]}, {"inv_mass", p.inv_mass[k]}, {"inv_inertia", p.inv_inertia[k]}};
+    for (const auto& [name, v] : values)
+      if (!(std::isfinite(v) && v > 0.0)) fail(k, fmt::format("{} = {} is not finite and positive", name, v));
+    const std::int32_t id = p.id[k];
+    if (id < 0 || static_cast<std::size_t>(id) >= n || seen[id]++)
+      fail(k, fmt::format("ids must be 0..{}, each once", n - 1));
+  }
+  particles_unchecked_ = false;
+}
+
 void Simulation::throw_non_finite() const { throw_non_finite(steps_, time_); }
 
 void Simulation::throw_non_finite(std::int64_t step, double time) const {
@@ -572,6 +595,7 @@ void Simulation::throw_non_finite(std::int64_t step, double time) const {
 
 void Simulation::take_step(bool defer_kick) {
   if (phase_ == Phase::Done) return;
+  check_particles();
   double dt = next_dt();
   const double left = phase_time_left();
   const bool last = dt >= left;
@@ -725,6 +749,7 @@ double Simulation::actual_volume_fraction() const {
 }
 
 void Simulation::adopt_state(double time, Phase phase) {
+  check_particles();
   time_ = time;
   set_phase(phase);
   volume_fraction_ = actual_volume_fraction();
@@ -739,6 +764,7 @@ void Simulation::adopt_state(double time, Phase phase) {
 }
 
 void Simulation::refresh() {
+  check_particles();
   rebuild_pairs(true);
   compute_forces(0.0);
 }

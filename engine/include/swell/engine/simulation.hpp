@@ -101,8 +101,14 @@ class Simulation {
   static constexpr std::int64_t kResyncInterval = 256;
 
   // For tests and embedding: replace the state and recompute forces (velocities are half-step
-  // consistent only after the next step).
-  Particles& mutable_particles() { return particles_; }
+  // consistent only after the next step). What the step's own checks cannot see is checked once
+  // before the next step, refresh() or adopt_state() after each call: radii, masses, inverse
+  // masses and inertias finite and positive, ids 0..n-1 each once (std::invalid_argument, naming
+  // the particle). Non-finite positions and velocities are the step's to find (NumericalError).
+  Particles& mutable_particles() {
+    particles_unchecked_ = true;
+    return particles_;
+  }
   ContactTable& mutable_history() {  // the caller may write any row: none is known zero any more
     forget_zeroed_pairs();
     return history_;
@@ -160,6 +166,7 @@ class Simulation {
   // Throws the NumericalError of a non-finite position or velocity found in step `step` at time
   // `time` (by default the last step taken, steps_, and time_), naming the first particle (in
   // memory order) whose position or velocity is not finite.
+  void check_particles();  // the checks of mutable_particles(), if it was called since the last
   [[noreturn]] void throw_non_finite() const;
   [[noreturn]] void throw_non_finite(std::int64_t step, double time) const;
 
@@ -186,6 +193,7 @@ class Simulation {
   double time_ = 0.0, phase_start_ = 0.0, dt_ = 0.0;
   double volume_fraction_ = 0.0, min_radius_ = 0.0;
   std::int64_t steps_ = 0;
+  bool particles_unchecked_ = false;  // mutable_particles() was called since check_particles()
   bool kick_owed_ = false;  // velocities are at the half step; the last step's kick is owed
   double owed_half_ = 0.0;  // the half time step of that kick
 };

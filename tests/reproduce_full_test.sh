@@ -25,14 +25,16 @@ import numpy as np
 out, fit_tool = sys.argv[1], sys.argv[2]
 runs = sorted(glob.glob(os.path.join(out, "sweep_*", "*.h5")))
 assert len(runs) == 12, f"{len(runs)} runs, expected 12: {runs}"
-final_p = {}
+run_id = {}
 for path in runs:
     with h5py.File(path, "r") as f:
         nu = f["series/volume_fraction"][-1]
         assert abs(nu - 0.75) < 1e-9, f"{path}: final nu = {nu}"
-        final_p[os.path.basename(path)] = f["series/pressure"][-1]
-both = [final_p["sliding.mu_1.h5"], final_p["rolling.mu_0.1.h5"]]
-assert both[0] == both[1], f"mu = 1, mu_r = 0.1 in both sweeps: final p {both[0]!r} and {both[1]!r} differ"
+        run_id[os.path.basename(path)] = f.attrs["run_id"]
+# mu = 1, mu_r = mu_o = 0.1 is in both sweeps: run once, its output copied (11 runs).
+both = [run_id["sliding.mu_1.h5"], run_id["rolling.mu_0.1.h5"]]
+assert both[0] == both[1], f"mu = 1, mu_r = 0.1 in both sweeps: two runs ({both[0]!r}, {both[1]!r}), expected one"
+assert len(set(run_id.values())) == 11, f"{len(set(run_id.values()))} distinct runs, expected 11"
 
 fits = json.loads(subprocess.run([fit_tool, "--json", *runs], check=True, capture_output=True, text=True).stdout)
 rows = fits

@@ -136,6 +136,16 @@ TEST(Sweep, SeveralSweepsRunTheCaseTheyShareOnce) {
   EXPECT_THAT(r.out, HasSubstr("rolling.toml: 2 cases, 0 run now, 0 copied, 0 failed"));
   EXPECT_EQ(run_id_of(shared), run_id_of(copy));
 
+  // A copy that cannot be written (a directory in the way of its temporary file) is a failed case.
+  fs::remove(copy);
+  fs::create_directories(copy.string() + ".part/x");
+  r = swell::testing::run_swell_in(
+      scratch(), {"sweep", (dir / "friction.toml").string(), (dir / "rolling.toml").string(), "-o", out.string()});
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("rolling/rolling.mu_0.1: cannot copy the output of friction/sliding.mu_1"));
+  EXPECT_THAT(r.out, HasSubstr("rolling.toml: 2 cases, 0 run now, 0 copied, 1 failed"));
+  EXPECT_FALSE(fs::exists(copy));
+
   // Two sweep files with the same stem would write into one directory.
   fs::create_directories(dir / "other");
   fs::copy_file(dir / "friction.toml", dir / "other" / "friction.toml");

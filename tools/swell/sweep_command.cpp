@@ -219,23 +219,30 @@ int sweep_command(const SweepArgs& args) {
     double together = 0;
     for (std::size_t k = 0; k < sizes.size() && k < static_cast<std::size_t>(jobs); ++k) together += sizes[k];
     if (const auto limit = available_memory())
-      check_memory(together, *limit, fmt::format("sweep {}: {} cases at once (-j {})", args.sweeps.front(),
+      check_memory(together, *limit, fmt::format("sweep {}: {} cases at once (-j {})", fmt::join(args.sweeps, ", "),
                                                  std::min<std::size_t>(sizes.size(), jobs), jobs));
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "swell: %s\n", e.what());
     return 2;
   }
-  // Copies whose source is complete already need no wait.
+  // Gives the copies of `source` its output (a copy that cannot be written counts as failed).
   auto copy_from = [&](std::size_t source) {
-    for (auto& j : all)
-      if (j.action == Job::Action::Copy && j.source == source && !j.done) {
+    for (auto& j : all) {
+      if (j.action != Job::Action::Copy || j.source != source || j.done) continue;
+      try {
         copy_output(all[source].file, j.file, j.log);
         j.done = true;
         if (!args.quiet)
           std::fprintf(stderr, "swell sweep: %s is the same run as %s: output copied\n", j.label.c_str(),
                        all[source].label.c_str());
+      } catch (const std::exception& e) {
+        j.failed = true;
+        std::fprintf(stderr, "swell sweep: %s: cannot copy the output of %s: %s\n", j.label.c_str(),
+                     all[source].label.c_str(), e.what());
       }
+    }
   };
+  // Copies of outputs that are complete already need no wait.
   for (std::size_t k = 0; k < all.size(); ++k)
     if (all[k].action == Job::Action::Skip) copy_from(k);
 
@@ -314,7 +321,7 @@ int sweep_command(const SweepArgs& args) {
       ++cases;
       ran += j.action == Job::Action::Run;
       copied += j.action == Job::Action::Copy && j.done;
-      // a copy whose source failed or was interrupted is missing too
+      // a copy whose source failed is missing too
       failed += j.failed || (j.action == Job::Action::Copy && !j.done && all[j.source].failed);
     }
     failures += failed;

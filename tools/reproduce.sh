@@ -36,8 +36,9 @@ fi
 figures="$out/figures"
 [[ "$report" == "$root/docs/reproduction.md" ]] && figures="$root/docs/figures"
 SECONDS=0
-# Both sweeps in one pool (no core idles between them), into $out/sweep_friction and
-# $out/sweep_rolling; their shared case (mu = 1, mu_r = mu_o = 0.1) runs once and is copied.
+# Both sweeps in one pool, into $out/sweep_friction and $out/sweep_rolling; their shared case
+# (mu = 1, mu_r = mu_o = 0.1) runs once and is copied: one run's core time saved, though on two
+# cores 11 runs take as many rounds as 12.
 "$swell" sweep "$root/examples/sweep_friction.toml" "$root/examples/sweep_rolling.toml" -j "$jobs" -o "$out" "${extra[@]}"
 /usr/bin/python3 "$root/tools/plot_sweep.py" --parameter sliding.mu --prefix sweep_friction --output-dir "$figures" \
   --fit-tool "$fit" "$out"/sweep_friction/*.h5 > /dev/null

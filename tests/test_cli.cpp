@@ -2,9 +2,7 @@
 // overwritten, interruption by signals, and `swell info`.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,13 +12,11 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "swell/engine/hdf5_file.hpp"
 #include "swell_process.hpp"
 
-extern char** environ;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
@@ -171,23 +167,10 @@ TEST_P(CliSignal, InterruptedRunLeavesAReadableFile) {
                    "target_volume_fraction = 0.5\n[output]\ninterval = 0.001\n");
   const std::string out = (scratch() / ("signal" + std::to_string(sig) + ".h5")).string();
   fs::remove(out);
-  std::vector<std::string> args = {SWELL_BINARY, "run", cfg, "-o", out, "--quiet"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid;
-  posix_spawn_file_actions_t quiet;
-  posix_spawn_file_actions_init(&quiet);
-  posix_spawn_file_actions_addopen(&quiet, 1, "/dev/null", O_WRONLY, 0);
-  ASSERT_EQ(posix_spawn(&pid, SWELL_BINARY, &quiet, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&quiet);
-  // Wait until some samples are on disk.
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  ASSERT_EQ(kill(pid, sig), 0);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
+  const pid_t pid = swell::testing::spawn_swell({"run", cfg, "-o", out, "--quiet"}, "/dev/null", "");
+  ASSERT_GT(pid, 0);
+  // after some samples are on disk
+  EXPECT_EQ(swell::testing::exit_code_after_signal(pid, sig, std::chrono::milliseconds(1500)), 128 + sig);
   swell::h5::Handle file = swell::h5::open_file(out);
   swell::h5::Handle summary = swell::h5::open_group(file.get(), "summary");
   EXPECT_EQ(swell::h5::read_attribute_string(summary.get(), "status"), "interrupted");

@@ -4,9 +4,7 @@
 // write a final checkpoint, and damaged files give one line and exit code 2.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,7 +22,6 @@
 #include "swell/engine/hdf5_file.hpp"
 #include "swell_process.hpp"
 
-extern char** environ;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 namespace fs = std::filesystem;
@@ -44,21 +41,7 @@ std::string fresh(const std::string& name) {
 
 Outcome run_swell(const std::vector<std::string>& args) { return swell::testing::run_swell_in(scratch(), args); }
 
-pid_t spawn_swell(const std::vector<std::string>& args) {
-  std::vector<std::string> all = {SWELL_BINARY};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t io;
-  posix_spawn_file_actions_init(&io);
-  posix_spawn_file_actions_addopen(&io, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&io, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, SWELL_BINARY, &io, nullptr, argv.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&io);
-  return pid;
-}
+pid_t spawn_swell(const std::vector<std::string>& args) { return swell::testing::spawn_swell(args); }
 
 std::string config_file() {
   const fs::path p = scratch() / "case.toml";

@@ -3,9 +3,11 @@
 // refuses a bad sweep before starting anything.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -154,6 +156,33 @@ TEST(Sweep, SeveralSweepsRunTheCaseTheyShareOnce) {
                                                (dir / "other" / "friction.toml").string(), "-o", out.string()});
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("would both write into"));
+}
+
+// SIGINT stops the running case (its file says "interrupted"), starts nothing more and copies
+// nothing from the stopped run; the sweep exits with 128 + SIGINT.
+TEST(Sweep, InterruptStopsTheRunningCaseAndStartsNoOther) {
+  const fs::path dir = test_dir("sweep_interrupt");
+  // Growth to nu = 0.5 at N = 64 takes minutes: the case is still running when the signal comes.
+  write(dir / "long.toml", "[system]\nn_per_side = 4\nbox_length = 0.008333333333333333\n[growth]\n"
+                           "target_volume_fraction = 0.5\n[output]\ninterval = 0.001\n");
+  write(dir / "a.toml", "base = \"long.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.1, 0.2]\n");
+  write(dir / "b.toml", "base = \"long.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.1]\n");
+  const fs::path out = dir / "out";
+  const std::string err_file = (dir / "err.txt").string(), out_file = (dir / "out.txt").string();
+  const pid_t pid = swell::testing::spawn_swell(
+      {"sweep", (dir / "a.toml").string(), (dir / "b.toml").string(), "-j", "1", "-o", out.string()}, out_file, err_file);
+  ASSERT_GT(pid, 0);
+  // after some samples are on disk
+  EXPECT_EQ(swell::testing::exit_code_after_signal(pid, SIGINT, std::chrono::milliseconds(1500)), 128 + SIGINT);
+  EXPECT_EQ(status_of(out / "a" / "sliding.mu_0.1.h5"), "interrupted");
+  EXPECT_FALSE(fs::exists(out / "a" / "sliding.mu_0.2.h5")) << "started after the signal";
+  EXPECT_FALSE(fs::exists(out / "b" / "sliding.mu_0.1.h5")) << "copied from an interrupted run";
+  const std::string err = swell::testing::read_all(err_file);
+  EXPECT_THAT(err, HasSubstr("a/sliding.mu_0.1 interrupted (exit code 130; a rerun runs it again)"));
+  EXPECT_THAT(err, ::testing::Not(HasSubstr("a/sliding.mu_0.2 started")));
+  const std::string summary = swell::testing::read_all(out_file);
+  EXPECT_THAT(summary, HasSubstr("a.toml: 2 cases, 0 run now, 0 copied, 0 failed, 2 not done (interrupted)"));
+  EXPECT_THAT(summary, HasSubstr("b.toml: 1 cases, 0 run now, 0 copied, 0 failed, 1 not done (interrupted)"));
 }
 
 TEST(Sweep, BadCaseIsRefusedBeforeAnythingRuns) {

@@ -294,6 +294,9 @@ int sweep_command(const SweepArgs& args) {
           job.done = true;
           if (!args.quiet) std::fprintf(stderr, "swell sweep: %s completed\n", job.label.c_str());
           copy_from(running[k].job);
+        } else if (g_sweep_stop) {  // stopped by the signal passed on to it: not done, not failed
+          std::fprintf(stderr, "swell sweep: %s interrupted (exit code %d; a rerun runs it again)\n", job.label.c_str(),
+                       code);
         } else {
           job.failed = true;
           std::fprintf(stderr, "swell sweep: %s stopped with exit code %d (see %s)\n", job.label.c_str(), code,
@@ -315,18 +318,21 @@ int sweep_command(const SweepArgs& args) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   int failures = 0;
   for (std::size_t s = 0; s < plans.size(); ++s) {
-    int cases = 0, ran = 0, copied = 0, failed = 0;
+    int cases = 0, skipped = 0, ran = 0, copied = 0, failed = 0;
     for (const auto& j : all) {
       if (j.sweep != s) continue;
       ++cases;
-      ran += j.action == Job::Action::Run;
+      skipped += j.action == Job::Action::Skip;
+      ran += j.action == Job::Action::Run && j.done;
       copied += j.action == Job::Action::Copy && j.done;
       // a copy whose source failed is missing too
       failed += j.failed || (j.action == Job::Action::Copy && !j.done && all[j.source].failed);
     }
     failures += failed;
-    std::printf("%s", fmt::format("sweep {}: {} cases, {} run now, {} copied, {} failed, {:.1f} s, outputs in {}\n",
-                                  args.sweeps[s], cases, ran, copied, failed, wall, dirs[s].string())
+    const int left = cases - skipped - ran - copied - failed;  // interrupted, or never started after the signal
+    std::printf("%s", fmt::format("sweep {}: {} cases, {} run now, {} copied, {} failed{}, {:.1f} s, outputs in {}\n",
+                                  args.sweeps[s], cases, ran, copied, failed,
+                                  left ? fmt::format(", {} not done (interrupted)", left) : "", wall, dirs[s].string())
                           .c_str());
   }
   if (g_sweep_stop) return 128 + g_sweep_stop.load();

@@ -60,6 +60,16 @@ TEST(Cli, RunWritesFileAndPrintsSummary) {
   EXPECT_THAT(info.out, HasSubstr("samples in /series"));
 }
 
+// --set takes one value per occurrence: the config after it is the positional, not a second override.
+TEST(Cli, SetBeforeTheConfigFileTakesOneValue) {
+  const std::string cfg = write_config("tiny_set.toml", kTiny);
+  const std::string out = (scratch() / "tiny_set.h5").string();
+  fs::remove(out);
+  const Outcome r = run_swell({"run", "--set", "growth.target_volume_fraction=0.065", cfg, "-o", out, "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("nu          0.065000"));
+}
+
 TEST(Cli, ExistingOutputIsNeverOverwrittenWithoutForce) {
   const std::string cfg = write_config("tiny.toml", kTiny);
   const std::string out = (scratch() / "keep.h5").string();

@@ -131,8 +131,9 @@ TEST(Sweep, SeveralSweepsRunTheCaseTheyShareOnce) {
   EXPECT_NE(run_id_of(out / "rolling" / "rolling.mu_0.h5"), run_id_of(shared));
 
   fs::remove(shared);
-  r = swell::testing::run_swell_in(
-      scratch(), {"sweep", (dir / "friction.toml").string(), (dir / "rolling.toml").string(), "-o", out.string()});
+  // (--set between the files takes one value: rolling.toml stays a sweep file)
+  r = swell::testing::run_swell_in(scratch(), {"sweep", (dir / "friction.toml").string(), "--set", "growth.rate=0.02",
+                                               (dir / "rolling.toml").string(), "-o", out.string()});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("friction.toml: 2 cases, 0 run now, 1 copied, 0 failed"));
   EXPECT_THAT(r.out, HasSubstr("rolling.toml: 2 cases, 0 run now, 0 copied, 0 failed"));

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Reproduces the study: both sweeps (11 runs: one case is in both), the fit of every run, every figure, and docs/reproduction.md.
+# Reproduces the study: both sweeps (11 runs: one case is in both), the fit of every run, every
+# figure, and docs/reproduction.md.
 #   bash tools/reproduce.sh                 # the real study: 11 runs of N = 1728 (tens of minutes)
 #   bash tools/reproduce.sh --tiny --out DIR --report DIR/report.md   # N = 27, seconds (for tests)
 # Options: --jobs N (cases at once, default: cores), --out DIR (runs and figures, default out/),
@@ -17,7 +18,7 @@ while [[ $# -gt 0 ]]; do
     --report) report="$2"; shift ;;
     --notes) notes="$2"; shift ;;
     --tiny) tiny=1 ;;
-    -h|--help) sed -n '2,9p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "reproduce.sh: unknown argument $1" >&2; exit 2 ;;
   esac
   shift

@@ -1,4 +1,5 @@
-// The swell command line: `swell run CONFIG.toml ...`, `swell resume CHECKPOINT.h5`, `swell sweep SWEEP.toml...`, `swell info OUT.h5`.
+// The swell command line: `swell run CONFIG.toml ...`, `swell resume CHECKPOINT.h5`,
+// `swell sweep SWEEP.toml...`, `swell info OUT.h5`.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <omp.h>
@@ -23,7 +24,8 @@ int main(int argc, char** argv) {
   CLI::App* run_cmd = app.add_subcommand("run", "run a swelling case and write its HDF5 result");
   run_cmd->add_option("config", run.config, "config file (TOML; keys in docs/config.md)")->required();
   run_cmd->add_option("-o,--output", run.output, "output HDF5 file (default: CONFIG stem + .h5)");
-  run_cmd->add_option("--set", run.overrides, "override a config key: section.key=value (repeatable)")->allow_extra_args(false);
+  run_cmd->add_option("--set", run.overrides, "override a config key: section.key=value (repeatable)")
+      ->allow_extra_args(false);  // one value per --set: a config file after it is the positional
   run_cmd->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
   run_cmd->add_option("--kernel", run.kernel, "contact kernel: simd (default), reference, simd-avx2, simd-avx512")
       ->default_val("simd");
@@ -56,9 +58,11 @@ int main(int argc, char** argv) {
                         "case with the same config as another is run once and its output copied")
       ->required();
   sweep_cmd->add_option("-j,--jobs", sweep.jobs, "cases run at once (default: one per core)")->check(CLI::PositiveNumber);
-  sweep_cmd->add_option("-o,--output-dir", sweep.output_dir, "directory of the case files (default: out/SWEEP stem); with several sweep files, each "
+  sweep_cmd->add_option("-o,--output-dir", sweep.output_dir,
+                        "directory of the case files (default: out/SWEEP stem); with several sweep files, each "
                         "writes into DIR/SWEEP stem (default DIR: out)");
-  sweep_cmd->add_option("--set", sweep.overrides, "override a config key in every case (repeatable)")->allow_extra_args(false);
+  sweep_cmd->add_option("--set", sweep.overrides, "override a config key in every case (repeatable)")
+      ->allow_extra_args(false);
   sweep_cmd->add_option("--kernel", sweep.kernel, "contact kernel of every case")->default_val("simd");
   sweep_cmd->add_flag("--force", sweep.force, "rerun cases whose complete output exists");
   sweep_cmd->add_flag("--quiet", sweep.quiet, "no progress lines");

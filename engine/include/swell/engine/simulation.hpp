@@ -163,10 +163,10 @@ class Simulation {
   // step's first half or settle(), unless the step ends a phase.
   void take_step(bool defer_kick);
   void settle();  // applies an owed second half kick, with its finiteness check
+  void check_particles();  // the checks of mutable_particles(), if it was called since the last
   // Throws the NumericalError of a non-finite position or velocity found in step `step` at time
   // `time` (by default the last step taken, steps_, and time_), naming the first particle (in
   // memory order) whose position or velocity is not finite.
-  void check_particles();  // the checks of mutable_particles(), if it was called since the last
   [[noreturn]] void throw_non_finite() const;
   [[noreturn]] void throw_non_finite(std::int64_t step, double time) const;
 

@@ -236,11 +236,6 @@ class Reader {
     const std::vector<double> v = reals(g, group, name, rows);
     dest.assign(v.begin(), v.end());
   }
-  void positive(const aligned_vector<double>& v, const std::string& name) const {
-    for (std::size_t k = 0; k < v.size(); ++k)
-      require(v[k] > 0.0, fmt::format("{}[{}] = {} is not positive", name, k, v[k]));
-  }
-
   Checkpoint read() const;
   // A pair list's state, checked against the particles' ids.
   PairList::State pair_list(hid_t f, const std::string& name, const aligned_vector<std::int32_t>& id) const;
@@ -352,19 +347,15 @@ Checkpoint Reader::read() const {
   {
     h5::Handle g = group(f, "particles");
     const auto id = ints(g.get(), "particles", "id", n);
-    std::vector<char> seen(static_cast<std::size_t>(n), 0);
-    for (std::size_t k = 0; k < id.size(); ++k) {
-      require(id[k] >= 0 && id[k] < n && !seen[static_cast<std::size_t>(id[k])],
-              fmt::format("/particles/id is not a permutation of 0..{} (id[{}] = {})", n - 1, k, id[k]));
-      seen[static_cast<std::size_t>(id[k])] = 1;
-    }
     s.particles.id.assign(id.begin(), id.end());
     for (const auto& [name, array] : particle_arrays(s.particles))
       reals_into(*array, g.get(), "particles", name, n);
-    positive(s.particles.radius, "/particles/radius");
-    positive(s.particles.mass, "/particles/mass");
-    positive(s.particles.inv_mass, "/particles/inv_mass");
-    positive(s.particles.inv_inertia, "/particles/inv_inertia");
+    if (const auto bad = s.particles.first_bad_particle()) {
+      const std::size_t k = bad->index;
+      if (std::string(bad->property) == "id")
+        fail(fmt::format("/particles/id is not a permutation of 0..{} (id[{}] = {})", n - 1, k, id[k]));
+      fail(fmt::format("/particles/{}[{}] = {} is not positive", bad->property, k, bad->value));
+    }
   }
   s.pairs = pair_list(f, "pair_list", s.particles.id);
   // A checkpoint of a build with one list: the pair list serves as the neighbour list (its own

@@ -1,5 +1,8 @@
 #include "swell/engine/particles.hpp"
 
+#include <cmath>
+#include <utility>
+
 namespace swell {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -42,6 +45,20 @@ std::vector<std::size_t> Particles::index_by_id() const {
   std::vector<std::size_t> index(size());
   for (std::size_t k = 0; k < size(); ++k) index[static_cast<std::size_t>(id[k])] = k;
   return index;
+}
+
+std::optional<Particles::BadParticle> Particles::first_bad_particle() const {
+  const std::size_t n = size();
+  std::vector<char> seen(n, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto i = static_cast<std::size_t>(id[k]);
+    if (id[k] < 0 || i >= n || seen[i]++) return BadParticle{k, "id", static_cast<double>(id[k])};
+    const std::pair<const char*, double> values[] = {
+        {"radius", radius[k]}, {"mass", mass[k]}, {"inv_mass", inv_mass[k]}, {"inv_inertia", inv_inertia[k]}};
+    for (const auto& [name, v] : values)
+      if (!(std::isfinite(v) && v > 0.0)) return BadParticle{k, name, v};
+  }
+  return std::nullopt;
 }
 
 void Particles::resync_inverses() { resync_inverses(0, size()); }

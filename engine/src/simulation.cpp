@@ -12,7 +12,6 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
-#include <vector>
 
 #include "swell/engine/random.hpp"
 #include "swell/engine/stability.hpp"
@@ -562,20 +561,12 @@ void Simulation::settle() {
 
 void Simulation::check_particles() {
   if (!particles_unchecked_) return;
-  const Particles& p = particles_;
-  const std::size_t n = p.size();
-  auto fail = [&](std::size_t k, const std::string& what) {
-    throw std::invalid_argument(fmt::format("particles set by the caller: particle {} (id {}): {}", k, p.id[k], what));
-  };
-  std::vector<char> seen(n, 0);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::pair<const char*, double> values[] = {
-        {"radius", p.radius[k]}, {"mass", p.mass[k]}, {"inv_mass", p.inv_mass[k]}, {"inv_inertia", p.inv_inertia[k]}};
-    for (const auto& [name, v] : values)
-      if (!(std::isfinite(v) && v > 0.0)) fail(k, fmt::format("{} = {} is not finite and positive", name, v));
-    const std::int32_t id = p.id[k];
-    if (id < 0 || static_cast<std::size_t>(id) >= n || seen[id]++)
-      fail(k, fmt::format("ids must be 0..{}, each once", n - 1));
+  if (const auto bad = particles_.first_bad_particle()) {
+    const std::string what = std::string(bad->property) == "id"
+                                 ? fmt::format("ids must be 0..{}, each once", particles_.size() - 1)
+                                 : fmt::format("{} = {} is not finite and positive", bad->property, bad->value);
+    throw std::invalid_argument(fmt::format("particles set by the caller: particle {} (id {}): {}", bad->index,
+                                            particles_.id[bad->index], what));
   }
   particles_unchecked_ = false;
 }

@@ -4,6 +4,7 @@
 // lattice site (G2) is simply position - site. The persistent id survives re-ordering.
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "swell/engine/aligned.hpp"
@@ -28,6 +29,16 @@ struct Particles {
   // The index of each id (ids are 0..n-1): sums over the particles in this order do not depend
   // on how they are ordered in memory.
   std::vector<std::size_t> index_by_id() const;
+  // The first particle (in memory order) that no step may start from: its id outside 0..n-1 or
+  // taken before, or its radius, mass, inv_mass or inv_inertia not finite and positive. Positions
+  // and velocities are the step's to check. Checked by the checkpoint reader and by Simulation
+  // for particles a caller wrote.
+  struct BadParticle {
+    std::size_t index;
+    const char* property;  // "id", "radius", "mass", "inv_mass" or "inv_inertia"
+    double value;
+  };
+  std::optional<BadParticle> first_bad_particle() const;
   // Sets radius, mass and inverse inertia of particle k from its radius (model.md section 0).
   void set_radius(std::size_t k, double r, double density);
   // inv_mass = 1 / mass and inv_inertia from mass and radius, for every particle (the time step

@@ -124,7 +124,7 @@ PairList::State PairList::export_state() const {
   return s;
 }
 
-void PairList::import_state(const State& s, double box_length) {
+void PairList::import_state(const State& s) {
   i_.assign(s.first.begin(), s.first.end());
   j_.assign(s.second.begin(), s.second.end());
   key_ = s.keys;
@@ -134,8 +134,6 @@ void PairList::import_state(const State& s, double box_length) {
   r0_.assign(s.r0.begin(), s.r0.end());
   skin_ = s.skin, travel_ = s.travel, growth_ = s.growth, r_max0_ = s.r_max0;
   builds_ = s.builds;
-  // The cells of the last build, as build() made them (same positions, same edge).
-  cells_.build(x0_.data(), y0_.data(), z0_.data(), x0_.size(), box_length, 2.0 * r_max0_ + skin_);
 }
 
 bool PairList::needs_rebuild(const Particles& p) const {

@@ -62,8 +62,8 @@ Simulation::Simulation(Config config, KernelKind kernel, SimulationState&& s)
   const std::size_t rows = s.history_keyed_apart ? s.history_keys.size() : m;
   require(s.history.size() == rows, "history rows do not match their keys");
   particles_ = std::move(s.particles);
-  pairs_.import_state(s.pairs, config_.system.box_length);
-  neighbors_.import_state(s.neighbors, config_.system.box_length);
+  pairs_.import_state(s.pairs);
+  neighbors_.import_state(s.neighbors);
   history_ = std::move(s.history);
   results_ = std::move(s.results);
   history_keys_ = std::move(s.history_keys);

@@ -19,7 +19,8 @@ inline std::uint64_t pair_key(std::int32_t id_i, std::int32_t id_j) {
 class PairList {
  public:
   // Everything a rebuild leaves behind and the rebuild test reads, for checkpoints: restoring it
-  // continues the list bitwise (the cell list is rebuilt from the stored positions).
+  // continues the list bitwise. The cell list is not part of it: only build() reads it, and
+  // build() makes it anew.
   struct State {
     std::vector<std::int32_t> first, second;
     std::vector<std::uint64_t> keys;
@@ -28,7 +29,7 @@ class PairList {
     std::int64_t builds = 0;
   };
   State export_state() const;
-  void import_state(const State& state, double box_length);
+  void import_state(const State& state);
 
   // Finds every pair with minimum-image distance < a_i + a_j + skin. Remembers positions and
   // radii for the rebuild test.

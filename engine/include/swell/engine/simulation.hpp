@@ -105,6 +105,8 @@ class Simulation {
   // before the next step, refresh() or adopt_state() after each call: radii, masses, inverse
   // masses and inertias finite and positive, ids 0..n-1 each once (std::invalid_argument, naming
   // the particle). Non-finite positions and velocities are the step's to find (NumericalError).
+  // Call it again before each change: writes through a reference kept from an earlier call are
+  // not checked again.
   Particles& mutable_particles() {
     particles_unchecked_ = true;
     return particles_;

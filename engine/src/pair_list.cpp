@@ -134,6 +134,7 @@ void PairList::import_state(const State& s) {
   r0_.assign(s.r0.begin(), s.r0.end());
   skin_ = s.skin, travel_ = s.travel, growth_ = s.growth, r_max0_ = s.r_max0;
   builds_ = s.builds;
+  cells_ = CellList();  // not those of an earlier build by this object
 }
 
 bool PairList::needs_rebuild(const Particles& p) const {

@@ -74,7 +74,7 @@ class PairList {
   const aligned_vector<std::int32_t>& first() const { return i_; }
   const aligned_vector<std::int32_t>& second() const { return j_; }
   kernels::PairView view() const { return {i_.data(), j_.data()}; }
-  const CellList& cells() const { return cells_; }
+  const CellList& cells() const { return cells_; }  // of the last build(); empty after import_state()
   double skin() const { return skin_; }
   std::int64_t builds() const { return builds_; }
 

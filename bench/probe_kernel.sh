@@ -8,7 +8,7 @@
 # issue_rate (the same instructions with nothing to wait for), this tells a kernel short of some
 # unit (the probe's own kind costs more) from one short of room in the out-of-order window (any
 # instruction, a NOP too, costs about the kernel's own time per instruction).
-#   bash bench/probe_kernel.sh [ROUNDS]        (default 6; about 3 minutes of builds, 2 of runs)
+#   bash bench/probe_kernel.sh [ROUNDS]        (default 6; about 3.5 minutes in all)
 # Environment: SWELL_BUILD (default build/): the unchanged build, with bench_kernels and issue_rate.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -37,8 +37,7 @@ for p in "${probes[@]}"; do
   IFS='|' read -r label count body <<< "$p"
   k=$((k + 1))
   dir="$work/b$k"
-  rm -rf "$work/src/kernels/src/contact_loop_simd.cpp"
-  git -C "$work/src" checkout -q -- kernels/src/contact_loop_simd.cpp
+  git -C "$work/src" checkout -q -- kernels/src/contact_loop_simd.cpp  # the previous probe out
   PROBE_COUNT="$count" PROBE_BODY="$body" /usr/bin/python3 - "$work/src/kernels/src/contact_loop_simd.cpp" <<'PY'
 import os, sys
 path = sys.argv[1]

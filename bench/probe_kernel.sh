@@ -7,8 +7,9 @@
 # in ns and in cycles of the clock that build/bench/issue_rate measures. Set against the rates of
 # issue_rate (the same instructions with nothing to wait for), this tells a kernel short of some
 # unit (the probe's own kind costs more) from one short of room in the out-of-order window (any
-# instruction, a NOP too, costs about the kernel's own time per instruction).
-#   bash bench/probe_kernel.sh [ROUNDS]        (default 6; about 3.5 minutes in all)
+# instruction, a NOP too, costs about the kernel's own time per instruction), and the NOPs of
+# 1, 8 and 15 bytes tell a limit of instruction bytes fetched from one of instructions handled.
+#   bash bench/probe_kernel.sh [ROUNDS]        (default 6; about 4 minutes in all)
 # Environment: SWELL_BUILD (default build/): the unchanged build, with bench_kernels and issue_rate.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -26,6 +27,7 @@ ghz="$(taskset -c "${CORE:-0}" "$build/bench/issue_rate" | awk '/^clock:/ {print
 probes=(
   "nop (1 byte)|192|nop"
   "nop (8 bytes)|192|.byte 0x0f, 0x1f, 0x84, 0, 0, 0, 0, 0"
+  "nop (15 bytes)|96|.byte 0x66, 0x66, 0x66, 0x66, 0x66, 0x66, 0x2e, 0x0f, 0x1f, 0x84, 0, 0, 0, 0, 0"
   "vmovapd zmm, zmm|96|vmovapd %1, %0"
   "vaddpd zmm|96|vaddpd %1, %1, %0"
   "vmulpd zmm|96|vmulpd %1, %1, %0"

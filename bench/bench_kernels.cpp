@@ -170,7 +170,8 @@ BENCHMARK(BM_SimdKernelThreads)->Args({7000, 1})->Args({7000, 2})->UseRealTime()
 BENCHMARK(BM_ReferenceKernel)->Arg(7000);
 BENCHMARK(BM_SimdKernelLong)->ArgsProduct({{1000, 7000, 50000, 400000}, {0, 1}});
 // 64 contacts (what the kernel reads and writes: 128 packed rows, histories and results, about
-// 23 kB) stay in L1; 7000 (about 2.5 MB) do not fit in L2. Equal rates: not waiting on memory.
+// 23 kB) stay in L1; 7000 (about 2.5 MB) do not fit in L2. Their rates within about a tenth of
+// each other say that the kernel hardly waits on memory (docs/benchmarks.md, fifteenth session).
 BENCHMARK(BM_SimdKernel)
     ->Args({64, static_cast<int>(SimdArch::Best), 1})
     ->Args({7000, static_cast<int>(SimdArch::Best), 0})

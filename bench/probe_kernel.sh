@@ -10,7 +10,8 @@
 # instruction, a NOP too, costs about the kernel's own time per instruction), and the NOPs of
 # 1, 8 and 15 bytes tell a limit of instruction bytes fetched from one of instructions handled.
 #   bash bench/probe_kernel.sh [ROUNDS]        (default 6; about 4 minutes in all)
-# Environment: SWELL_BUILD (default build/): the unchanged build, with bench_kernels and issue_rate.
+# Environment: SWELL_BUILD (default build/): the unchanged build of HEAD, with bench_kernels and
+# issue_rate; CORE (default 0).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 rounds="${1:-6}" build="${SWELL_BUILD:-$root/build}"

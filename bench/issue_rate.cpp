@@ -9,24 +9,13 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "cycle_clock.hpp"
+
 #if defined(__AVX512F__)
 namespace {
 
-volatile std::uint64_t sink;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// ns per cycle: a chain of dependent adds retires one per cycle.
-double ns_per_cycle() {
-  const std::int64_t n = 200000;
-  std::uint64_t x = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (std::int64_t i = 0; i < n; ++i) __asm__ volatile(".rept 1000\n add $1, %0\n .endr" : "+r"(x));
-  sink = x;
-  return seconds_since(t0) * 1e9 / (1000.0 * static_cast<double>(n));
-}
+using swell::bench::ns_per_cycle;
+using swell::bench::seconds_since;
 
 // Each body is 4 instructions, repeated 250 times per loop iteration (about 6 kB of code at most).
 #define SWELL_RATE(name, body)                                                                                     \

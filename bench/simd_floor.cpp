@@ -7,26 +7,17 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "cycle_clock.hpp"
+
 #if defined(__AVX512F__)
 #include <immintrin.h>
 
 namespace {
 
+using swell::bench::ns_per_cycle;
+using swell::bench::seconds_since;
+
 volatile double sink;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// ns per cycle: a chain of dependent adds retires one per cycle.
-double ns_per_cycle() {
-  const std::int64_t n = 1000000000;
-  std::uint64_t x = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (std::int64_t i = 0; i < n; ++i) __asm__ volatile("add $1, %0" : "+r"(x));
-  sink = static_cast<double>(x);
-  return seconds_since(t0) * 1e9 / static_cast<double>(n);
-}
 
 double lane_sum(__m512d v) {  // _mm512_reduce_add_pd draws a spurious -Wuninitialized from GCC 12
   alignas(64) double lanes[8];

@@ -203,8 +203,11 @@ std::array<double*, 10> force_fields(const PairResultView& r) {  // all results 
 // touch (the common case while the packing is loose: many candidates, few contacts) gets its
 // overlaps and the N8 reset of the pairs apart, and its touching pairs are appended to
 // `deferred`, to be computed in full batches by run_deferred().
+// Inlined into its loops: as a call it saved six registers and set up an aligned 2.3 kB stack
+// frame for every batch, and the kernel ran about 6% slower (docs/benchmarks.md, "Sixteenth
+// session").
 template <class T>
-void block(const ParticleView& p, const Pairs& pairs, const HistoryView& h, const PairResultView& out,
+SWELL_INLINE void block(const ParticleView& p, const Pairs& pairs, const HistoryView& h, const PairResultView& out,
            std::size_t k, const LoopConstants& c, Deferred* deferred) {
   using Tr = Traits<T>;
   constexpr std::size_t W = Tr::width;

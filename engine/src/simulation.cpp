@@ -562,7 +562,7 @@ void Simulation::settle() {
 void Simulation::check_particles() {
   if (!particles_unchecked_) return;
   if (const auto bad = particles_.first_bad_particle()) {
-    const std::string what = std::string(bad->property) == "id"
+    const std::string what = bad->id_taken_or_out_of_range
                                  ? fmt::format("ids must be 0..{}, each once", particles_.size() - 1)
                                  : fmt::format("{} = {} is not finite and positive", bad->property, bad->value);
     throw std::invalid_argument(fmt::format("particles set by the caller: particle {} (id {}): {}", bad->index,
@@ -731,11 +731,13 @@ void Simulation::take_step(bool defer_kick) {
   if (last) advance_phase();
 }
 
-double Simulation::actual_volume_fraction() const {
+double Simulation::actual_volume_fraction() const { return volume_fraction_in(particles_.index_by_id()); }
+
+double Simulation::volume_fraction_in(const std::vector<std::size_t>& by_id) const {
   // In id order: the last growth factor is taken from this sum, and the particles' order in
   // memory depends on when the lists were rebuilt.
   double sum = 0.0;
-  for (std::size_t k : particles_.index_by_id()) sum += particles_.radius[k] * particles_.radius[k] * particles_.radius[k];
+  for (std::size_t k : by_id) sum += particles_.radius[k] * particles_.radius[k] * particles_.radius[k];
   return 4.0 / 3.0 * kPi * sum / std::pow(config_.system.box_length, 3);
 }
 
@@ -787,7 +789,7 @@ Sample Simulation::sample() const {
     mvz += p.mass[k] * p.vz[k];
   }
   s.radius = sum_r / static_cast<double>(n);
-  s.volume_fraction = actual_volume_fraction();
+  s.volume_fraction = volume_fraction_in(by_id);
   s.void_ratio = 1.0 / s.volume_fraction - 1.0;
   const double mean_v[3] = {mvx / m_total, mvy / m_total, mvz / m_total};
   const double spacing = lattice_spacing();

@@ -35,7 +35,8 @@ struct Particles {
   // for particles a caller wrote.
   struct BadParticle {
     std::size_t index;
-    const char* property;  // "id", "radius", "mass", "inv_mass" or "inv_inertia"
+    bool id_taken_or_out_of_range;  // else the array `property` holds a bad value
+    const char* property;           // "id", "radius", "mass", "inv_mass" or "inv_inertia"
     double value;
   };
   std::optional<BadParticle> first_bad_particle() const;

@@ -159,6 +159,7 @@ class Simulation {
   // part_sums_ (part 1). Returns the part's largest overlap.
   double contact_part(double dt, int part, const kernels::ParticleView& particles);
   void check_overlaps() const;         // safety.max_overlap, pair by pair; throws NumericalError
+  double volume_fraction_in(const std::vector<std::size_t>& by_id) const;  // by_id: index_by_id()
   bool damping_on() const;
   void advance_phase();
   // One step; with defer_kick its second half kick is left owed (kick_owed_) for the next

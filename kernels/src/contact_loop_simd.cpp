@@ -208,7 +208,7 @@ std::array<double*, 10> force_fields(const PairResultView& r) {  // all results 
 // session").
 template <class T>
 SWELL_INLINE void block(const ParticleView& p, const Pairs& pairs, const HistoryView& h, const PairResultView& out,
-           std::size_t k, const LoopConstants& c, Deferred* deferred) {
+                        std::size_t k, const LoopConstants& c, Deferred* deferred) {
   using Tr = Traits<T>;
   constexpr std::size_t W = Tr::width;
   const std::int32_t* ii = pairs.i + k;

@@ -352,7 +352,7 @@ Checkpoint Reader::read() const {
       reals_into(*array, g.get(), "particles", name, n);
     if (const auto bad = s.particles.first_bad_particle()) {
       const std::size_t k = bad->index;
-      if (bad->id_taken_or_out_of_range)
+      if (bad->bad_id())
         fail(fmt::format("/particles/id is not a permutation of 0..{} (id[{}] = {})", n - 1, k, id[k]));
       fail(fmt::format("/particles/{}[{}] = {} is not positive", bad->property, k, bad->value));
     }

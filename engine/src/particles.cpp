@@ -52,11 +52,11 @@ std::optional<Particles::BadParticle> Particles::first_bad_particle() const {
   std::vector<char> seen(n, 0);
   for (std::size_t k = 0; k < n; ++k) {
     const auto i = static_cast<std::size_t>(id[k]);
-    if (id[k] < 0 || i >= n || seen[i]++) return BadParticle{k, true, "id", static_cast<double>(id[k])};
+    if (id[k] < 0 || i >= n || seen[i]++) return BadParticle{k, "id", static_cast<double>(id[k])};
     const std::pair<const char*, double> values[] = {
         {"radius", radius[k]}, {"mass", mass[k]}, {"inv_mass", inv_mass[k]}, {"inv_inertia", inv_inertia[k]}};
     for (const auto& [name, v] : values)
-      if (!(std::isfinite(v) && v > 0.0)) return BadParticle{k, false, name, v};
+      if (!(std::isfinite(v) && v > 0.0)) return BadParticle{k, name, v};
   }
   return std::nullopt;
 }

@@ -562,7 +562,7 @@ void Simulation::settle() {
 void Simulation::check_particles() {
   if (!particles_unchecked_) return;
   if (const auto bad = particles_.first_bad_particle()) {
-    const std::string what = bad->id_taken_or_out_of_range
+    const std::string what = bad->bad_id()
                                  ? fmt::format("ids must be 0..{}, each once", particles_.size() - 1)
                                  : fmt::format("{} = {} is not finite and positive", bad->property, bad->value);
     throw std::invalid_argument(fmt::format("particles set by the caller: particle {} (id {}): {}", bad->index,

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "swell/engine/aligned.hpp"
@@ -35,9 +36,10 @@ struct Particles {
   // for particles a caller wrote.
   struct BadParticle {
     std::size_t index;
-    bool id_taken_or_out_of_range;  // else the array `property` holds a bad value
-    const char* property;           // "id", "radius", "mass", "inv_mass" or "inv_inertia"
+    const char* property;  // "id", "radius", "mass", "inv_mass" or "inv_inertia"
     double value;
+    // The id is outside 0..n-1 or taken before; otherwise `property` is not finite and positive.
+    bool bad_id() const { return std::string_view(property) == "id"; }
   };
   std::optional<BadParticle> first_bad_particle() const;
   // Sets radius, mass and inverse inertia of particle k from its radius (model.md section 0).

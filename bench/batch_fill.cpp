@@ -1,8 +1,9 @@
 // How full the contact kernel's 8-lane batches are: for each state file, 200 steps from its
-// /final group, then the number of batches of 8 consecutive candidate pairs with t = 0..8 pairs
-// in contact, the batches the law runs on (in place when t >= 4, the rest deferred and packed
-// into full batches: contact_loop_simd.cpp) and the batches a list with all contacts side by
-// side would need. The gap is what an order of the pair list by contact could save.
+// /final group, then the number of batches of 8 consecutive candidate pairs (in the pair list's
+// storage order, contacts of the last filter first: PairList::arrange) with t = 0..8 pairs in
+// contact, the batches the law runs on (in place when t >= 4, the rest deferred and packed into
+// full batches: contact_loop_simd.cpp) and the batches a list with all contacts side by side
+// would need. The gap is what the contacts formed or broken since the last filter cost.
 //   build/bench/batch_fill bench/peers/states/dilute.h5 bench/peers/states/dense.h5
 #include <cstdio>
 

@@ -73,10 +73,10 @@ void expect_valid_list(const swell::PairList& list, const swell::Particles& p) {
     const auto i = static_cast<std::size_t>(list.first()[q]), j = static_cast<std::size_t>(list.second()[q]);
     ASSERT_LT(p.id[i], p.id[j]) << "pairs are stored with id_i < id_j (model.md section 2)";
     ASSERT_EQ(keys[q], pair_key(p.id[i], p.id[j]));
-    if (q > 0) {
-      ASSERT_LT(keys[q - 1], keys[q]) << "sorted by (id_i, id_j), no duplicates";
-    }
   }
+  const swell::KeyedRows rows = list.rows();  // the storage order may differ (PairList::arrange)
+  for (std::size_t k = 1; k < rows.size(); ++k)
+    ASSERT_LT(rows.key(k - 1), rows.key(k)) << "sorted by (id_i, id_j), no duplicates";
 }
 
 struct ListCase {
@@ -213,10 +213,9 @@ void expect_every_contact_listed(const swell::Simulation& sim, std::int64_t step
       const double reach = p.radius[a] + p.radius[b];
       if (!(min_image_distance_sq(p, a, b, L) < reach * reach)) continue;
       const std::uint64_t key = pair_key(std::min(p.id[a], p.id[b]), std::max(p.id[a], p.id[b]));
-      const auto it = std::lower_bound(keys.begin(), keys.end(), key);
-      ASSERT_TRUE(it != keys.end() && *it == key)
+      const std::size_t q = sim.pairs().find(key);
+      ASSERT_TRUE(q < keys.size() && keys[q] == key)
           << "step " << step << ": touching pair (" << p.id[a] << ", " << p.id[b] << ") is not in the pair list";
-      const auto q = static_cast<std::size_t>(it - keys.begin());
       ASSERT_TRUE(sim.pair_results().flags[q] & swell::kernels::kTouching) << "step " << step;
     }
 }
@@ -397,7 +396,8 @@ TEST(ContactHistory, MergeCarriesRowsOfCommonKeysOnly) {
   const std::vector<std::uint64_t> new_keys = {pair_key(0, 2), pair_key(0, 5), pair_key(1, 2), pair_key(7, 9),
                                                pair_key(8, 9)};
   swell::ContactTable merged;
-  merged.merge_from(old, old_keys, new_keys);
+  const std::vector<std::int32_t> in_key_order;
+  merged.merge_from(old, {old_keys, in_key_order}, {new_keys, in_key_order});
   ASSERT_EQ(merged.size(), 5u);
   const double expected_max[5] = {0.0, 2.0, 0.0, 4.0, 0.0};
   for (std::size_t q = 0; q < 5; ++q) {
@@ -407,6 +407,30 @@ TEST(ContactHistory, MergeCarriesRowsOfCommonKeysOnly) {
     EXPECT_EQ(merged.twist_x[q], expected_max[q] == 0.0 ? 0.0 : expected_max[q] + 29.0) << q;
     EXPECT_EQ(merged.slide_x[q], 0.0);
   }
+}
+
+TEST(ContactHistory, MergeFindsRowsStoredOutOfKeyOrder) {
+  // Old rows stored as keys 2, 0, 3, 1 of the sorted list; new rows as 4, 1, 3, 0, 2 (by_key:
+  // the rows in key order). Row contents follow their keys wherever they are stored.
+  const std::vector<std::uint64_t> sorted_old = {pair_key(0, 1), pair_key(0, 5), pair_key(2, 3), pair_key(7, 9)};
+  const std::vector<std::int32_t> old_store = {2, 0, 3, 1}, old_by_key = {1, 3, 0, 2};
+  swell::ContactTable old;
+  old.resize(4);
+  std::vector<std::uint64_t> old_keys(4);
+  for (std::size_t r = 0; r < 4; ++r) {
+    old_keys[r] = sorted_old[static_cast<std::size_t>(old_store[r])];
+    old.slide_y[r] = 10.0 + static_cast<double>(old_store[r]);  // 10 + the key's sorted index
+  }
+  const std::vector<std::uint64_t> sorted_new = {pair_key(0, 2), pair_key(0, 5), pair_key(1, 2), pair_key(7, 9),
+                                                 pair_key(8, 9)};
+  const std::vector<std::int32_t> new_store = {4, 1, 3, 0, 2}, new_by_key = {3, 1, 4, 2, 0};
+  std::vector<std::uint64_t> new_keys(5);
+  for (std::size_t r = 0; r < 5; ++r) new_keys[r] = sorted_new[static_cast<std::size_t>(new_store[r])];
+  swell::ContactTable merged;
+  merged.merge_from(old, {old_keys, old_by_key}, {new_keys, new_by_key});
+  // Common keys: (0, 5), old sorted index 1, stored in new row 1; (7, 9), old index 3, new row 2.
+  const double expected[5] = {0.0, 11.0, 13.0, 0.0, 0.0};
+  for (std::size_t r = 0; r < 5; ++r) EXPECT_EQ(merged.slide_y[r], expected[r]) << "row " << r;
 }
 
 std::vector<std::int32_t> random_permutation(std::size_t n, std::uint64_t seed) {
@@ -574,9 +598,8 @@ TEST(PeriodicBoundary, SimulationListsAndComputesAPairAcrossTheBoundary) {
   ASSERT_LT(p.x[0], 0.0);
   sim.refresh();
   const auto& keys = sim.pairs().keys();
-  const auto it = std::lower_bound(keys.begin(), keys.end(), pair_key(0, 2));
-  ASSERT_TRUE(it != keys.end() && *it == pair_key(0, 2));
-  const auto q = static_cast<std::size_t>(it - keys.begin());
+  const std::size_t q = sim.pairs().find(pair_key(0, 2));
+  ASSERT_TRUE(q < keys.size() && keys[q] == pair_key(0, 2));
   EXPECT_TRUE(sim.pair_results().flags[q] & swell::kernels::kTouching);
   EXPECT_NEAR(sim.pair_results().overlap[q], delta, 1e-9 * delta);
   // Inside: i = particle 0 at +x of j (branch from j to i is +x across the face).
@@ -608,9 +631,8 @@ std::size_t step_until_marked_batch(swell::Simulation& sim) {
 void expect_reset_after_a_step(swell::Simulation& sim, std::uint64_t key) {
   sim.step();
   const auto& keys = sim.pairs().keys();
-  const auto it = std::lower_bound(keys.begin(), keys.end(), key);
-  ASSERT_TRUE(it != keys.end() && *it == key);
-  const auto q = static_cast<std::size_t>(it - keys.begin());
+  const std::size_t q = sim.pairs().find(key);
+  ASSERT_TRUE(q < keys.size() && keys[q] == key);
   ASSERT_LT(sim.pair_results().overlap[q], 0.0);
   EXPECT_EQ(sim.history().slide_x[q], 0.0) << "N8: the history of a pair apart is reset";
   EXPECT_EQ(sim.history().max_overlap[q], 0.0);

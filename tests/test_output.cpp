@@ -202,9 +202,8 @@ TEST(StateFile, FinalStateLoadsBackWithItsContactHistory) {
     if (!(original.pair_results().flags[q] & kernels::kTouching)) continue;
     ++touching;
     const auto& keys = loaded.pairs().keys();
-    const auto it = std::lower_bound(keys.begin(), keys.end(), original.pairs().keys()[q]);
-    ASSERT_TRUE(it != keys.end() && *it == original.pairs().keys()[q]);
-    const auto r = static_cast<std::size_t>(it - keys.begin());
+    const std::size_t r = loaded.pairs().find(original.pairs().keys()[q]);
+    ASSERT_TRUE(r < keys.size() && keys[r] == original.pairs().keys()[q]);
     EXPECT_EQ(loaded.history().max_overlap[r], original.history().max_overlap[q]);
     EXPECT_EQ(loaded.history().slide_x[r], original.history().slide_x[q]);
     EXPECT_EQ(loaded.history().roll_y[r], original.history().roll_y[q]);

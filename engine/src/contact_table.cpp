@@ -1,20 +1,6 @@
 #include "swell/engine/contact_table.hpp"
 
 namespace swell {
-namespace {
-// Calls copy(old_row, new_row) for every key present in both sorted key lists, and
-// clear(new_row) for every other new row.
-template <class Copy, class Clear>
-void for_every_new_row(const std::vector<std::uint64_t>& old_keys, const std::vector<std::uint64_t>& new_keys,
-                       Copy copy, Clear clear) {
-  std::size_t a = 0;
-  for (std::size_t b = 0; b < new_keys.size(); ++b) {
-    while (a < old_keys.size() && old_keys[a] < new_keys[b]) ++a;
-    if (a < old_keys.size() && old_keys[a] == new_keys[b]) copy(a, b);
-    else clear(b);
-  }
-}
-}  // namespace
 
 void ContactTable::resize(std::size_t n) {
   for (auto* a : {&max_overlap, &slide_x, &slide_y, &slide_z, &roll_x, &roll_y, &roll_z, &twist_x, &twist_y,
@@ -27,17 +13,16 @@ kernels::HistoryView ContactTable::view() {
           roll_y.data(),      roll_z.data(),  twist_x.data(), twist_y.data(), twist_z.data()};
 }
 
-void ContactTable::merge_from(const ContactTable& old, const std::vector<std::uint64_t>& old_keys,
-                              const std::vector<std::uint64_t>& new_keys) {
+void ContactTable::merge_from(const ContactTable& old, const KeyedRows& old_rows, const KeyedRows& new_rows) {
   for (auto* a : {&max_overlap, &slide_x, &slide_y, &slide_z, &roll_x, &roll_y, &roll_z, &twist_x, &twist_y,
                   &twist_z})
-    a->resize(new_keys.size());
+    a->resize(new_rows.size());
   const aligned_vector<double>* from[] = {&old.max_overlap, &old.slide_x, &old.slide_y, &old.slide_z, &old.roll_x,
                                           &old.roll_y,      &old.roll_z,  &old.twist_x, &old.twist_y, &old.twist_z};
   double* to[] = {max_overlap.data(), slide_x.data(), slide_y.data(), slide_z.data(), roll_x.data(),
                   roll_y.data(),      roll_z.data(),  twist_x.data(), twist_y.data(), twist_z.data()};
   for_every_new_row(
-      old_keys, new_keys, [&](std::size_t a, std::size_t b) { for (int c = 0; c < 10; ++c) to[c][b] = (*from[c])[a]; },
+      old_rows, new_rows, [&](std::size_t a, std::size_t b) { for (int c = 0; c < 10; ++c) to[c][b] = (*from[c])[a]; },
       [&](std::size_t b) { for (int c = 0; c < 10; ++c) to[c][b] = 0.0; });
 }
 
@@ -51,16 +36,15 @@ kernels::PairResultView PairResults::view() {
           tjy.data(), tjz.data(), normal_force.data(), overlap.data(), flags.data()};
 }
 
-void PairResults::merge_from(const PairResults& old, const std::vector<std::uint64_t>& old_keys,
-                             const std::vector<std::uint64_t>& new_keys) {
-  for (auto* a : {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &normal_force, &overlap}) a->resize(new_keys.size());
-  flags.resize(new_keys.size());
+void PairResults::merge_from(const PairResults& old, const KeyedRows& old_rows, const KeyedRows& new_rows) {
+  for (auto* a : {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &normal_force, &overlap}) a->resize(new_rows.size());
+  flags.resize(new_rows.size());
   const aligned_vector<double>* from[] = {&old.fx,  &old.fy,  &old.fz,  &old.tix,          &old.tiy,    &old.tiz,
                                           &old.tjx, &old.tjy, &old.tjz, &old.normal_force, &old.overlap};
   double* to[] = {fx.data(),  fy.data(),  fz.data(),  tix.data(),          tiy.data(),    tiz.data(),
                   tjx.data(), tjy.data(), tjz.data(), normal_force.data(), overlap.data()};
   for_every_new_row(
-      old_keys, new_keys,
+      old_rows, new_rows,
       [&](std::size_t a, std::size_t b) {
         for (int c = 0; c < 11; ++c) to[c][b] = (*from[c])[a];
         flags[b] = old.flags[a];
@@ -69,6 +53,33 @@ void PairResults::merge_from(const PairResults& old, const std::vector<std::uint
         for (int c = 0; c < 11; ++c) to[c][b] = 0.0;
         flags[b] = 0;
       });
+}
+
+namespace {
+template <class T>
+void gather_rows(const aligned_vector<T>& from, const std::vector<std::int32_t>& rows, aligned_vector<T>& to) {
+  to.resize(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) to[k] = from[static_cast<std::size_t>(rows[k])];
+}
+}  // namespace
+
+ContactTable ContactTable::rows_in(const std::vector<std::int32_t>& rows) const {
+  ContactTable t;
+  gather_rows(max_overlap, rows, t.max_overlap);
+  gather_rows(slide_x, rows, t.slide_x), gather_rows(slide_y, rows, t.slide_y), gather_rows(slide_z, rows, t.slide_z);
+  gather_rows(roll_x, rows, t.roll_x), gather_rows(roll_y, rows, t.roll_y), gather_rows(roll_z, rows, t.roll_z);
+  gather_rows(twist_x, rows, t.twist_x), gather_rows(twist_y, rows, t.twist_y), gather_rows(twist_z, rows, t.twist_z);
+  return t;
+}
+
+PairResults PairResults::rows_in(const std::vector<std::int32_t>& rows) const {
+  PairResults r;
+  gather_rows(fx, rows, r.fx), gather_rows(fy, rows, r.fy), gather_rows(fz, rows, r.fz);
+  gather_rows(tix, rows, r.tix), gather_rows(tiy, rows, r.tiy), gather_rows(tiz, rows, r.tiz);
+  gather_rows(tjx, rows, r.tjx), gather_rows(tjy, rows, r.tjy), gather_rows(tjz, rows, r.tjz);
+  gather_rows(normal_force, rows, r.normal_force), gather_rows(overlap, rows, r.overlap);
+  gather_rows(flags, rows, r.flags);
+  return r;
 }
 
 }  // namespace swell

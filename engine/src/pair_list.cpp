@@ -98,7 +98,53 @@ void PairList::filter(const PairList& wider, const Particles& p, double box_leng
   remember_build(p, skin);
 }
 
+void PairList::arrange(const std::vector<std::uint8_t>& front, std::size_t boundary) {
+  const std::size_t m = key_.size();
+  by_key_.resize(m);
+  rank_.resize(m);
+  std::size_t slot = 0;
+  for (int part = 0; part < 2; ++part) {
+    const std::size_t begin = part == 0 ? 0 : boundary, end = part == 0 ? boundary : m;
+    for (int pass = 0; pass < 2; ++pass) {  // the front, then the rest
+      for (std::size_t k = begin; k < end; ++k) {
+        if ((front[k] != 0) != (pass == 0)) continue;
+        by_key_[k] = static_cast<std::int32_t>(slot);
+        rank_[slot] = static_cast<std::int32_t>(k);
+        ++slot;
+      }
+      if (pass == 0) front_end_[part] = slot;
+    }
+  }
+  // Into spare arrays, whose storage is kept: lists are filtered every ~50 steps.
+  spare_key_.resize(m), spare_i_.resize(m), spare_j_.resize(m);
+  for (std::size_t q = 0; q < m; ++q) {
+    const auto k = static_cast<std::size_t>(rank_[q]);
+    spare_key_[q] = key_[k], spare_i_[q] = i_[k], spare_j_[q] = j_[k];
+  }
+  std::swap(key_, spare_key_);
+  std::swap(i_, spare_i_);
+  std::swap(j_, spare_j_);
+}
+
+std::size_t PairList::find(std::uint64_t key) const {
+  const KeyedRows r = rows();
+  std::size_t lo = 0, hi = r.size();
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (r.key(mid) < key) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo < r.size() && r.key(lo) == key ? r.row(lo) : size();
+}
+
+void PairList::in_key_order() {
+  by_key_.clear();
+  rank_.clear();
+  front_end_[0] = front_end_[1] = key_.size();
+}
+
 void PairList::remember_build(const Particles& p, double skin) {
+  in_key_order();
   skin_ = skin;
   x0_.assign(p.x.begin(), p.x.end());
   y0_.assign(p.y.begin(), p.y.end());
@@ -112,9 +158,12 @@ void PairList::remember_build(const Particles& p, double skin) {
 
 PairList::State PairList::export_state() const {
   State s;
-  s.first.assign(i_.begin(), i_.end());
-  s.second.assign(j_.begin(), j_.end());
-  s.keys = key_;
+  const KeyedRows r = rows();
+  for (std::size_t k = 0; k < size(); ++k) {
+    s.first.push_back(i_[r.row(k)]);
+    s.second.push_back(j_[r.row(k)]);
+    s.keys.push_back(key_[r.row(k)]);
+  }
   s.x0.assign(x0_.begin(), x0_.end());
   s.y0.assign(y0_.begin(), y0_.end());
   s.z0.assign(z0_.begin(), z0_.end());
@@ -128,6 +177,7 @@ void PairList::import_state(const State& s) {
   i_.assign(s.first.begin(), s.first.end());
   j_.assign(s.second.begin(), s.second.end());
   key_ = s.keys;
+  in_key_order();
   x0_.assign(s.x0.begin(), s.x0.end());
   y0_.assign(s.y0.begin(), s.y0.end());
   z0_.assign(s.z0.begin(), s.z0.end());

@@ -127,6 +127,7 @@ void Simulation::replace_history(const std::vector<std::uint64_t>& keys, const C
 
 void Simulation::rebuild_pairs(bool from_cells) {
   old_keys_.assign(pairs_.keys().begin(), pairs_.keys().end());
+  old_by_key_.assign(pairs_.by_key().begin(), pairs_.by_key().end());
   const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
   const double box = config_.system.box_length;
   // The pair list is filtered from the neighbour list (a wider skin, found with cells), which is
@@ -148,9 +149,22 @@ void Simulation::rebuild_pairs(bool from_cells) {
     neighbors_.build(particles_, box, build_skin(r_max, speed));
   }
   pairs_.filter(neighbors_, particles_, box, std::min(skin, neighbors_.skin()));
+  // The pairs that touched in the last step go in front: contacts last, so until the next
+  // filter the kernel finds most of them side by side, in full batches, instead of spread
+  // among the candidates apart (a loose packing has three candidates for each contact).
+  const KeyedRows old_rows{old_keys_, old_by_key_};
+  if (contacts_first_) {
+    front_.assign(pairs_.size(), 0);
+    for_every_new_row(
+        old_rows, pairs_.rows(),
+        [&](std::size_t a, std::size_t b) { front_[b] = results_.flags[a] & kernels::kTouching; }, [](std::size_t) {});
+    pairs_.arrange(front_, part_boundary());
+  }
   // Into the spare tables, whose storage is kept: the pair list is filtered every ~50 steps.
-  spare_history_.merge_from(history_, history_keyed_apart_ ? history_keys_ : old_keys_, pairs_.keys());
-  spare_results_.merge_from(results_, old_keys_, pairs_.keys());
+  const std::vector<std::int32_t> in_key_order;
+  spare_history_.merge_from(history_, history_keyed_apart_ ? KeyedRows{history_keys_, in_key_order} : old_rows,
+                            pairs_.rows());
+  spare_results_.merge_from(results_, old_rows, pairs_.rows());
   std::swap(history_, spare_history_);
   std::swap(results_, spare_results_);
   if (history_keyed_apart_) forget_zeroed_pairs();  // the rows came from elsewhere
@@ -426,8 +440,9 @@ std::size_t Simulation::part_boundary() const {
 
 void Simulation::prepare_parts() {
   const std::size_t m = pairs_.size(), n = particles_.size();
-  for (auto& list : touching_)
-    if (list.size() < m + kernels::kTouchingListSlack) list.resize(m + kernels::kTouchingListSlack);
+  for (auto* lists : {&touching_, &touching_by_key_})
+    for (auto& list : *lists)
+      if (list.size() < m + kernels::kTouchingListSlack) list.resize(m + kernels::kTouchingListSlack);
   if (part_boundary() < m && part_sums_.size() != 6 * n) part_sums_.assign(6 * n, 0.0);
   if (uses_packed_copy()) packed_.resize(kernels::kPackedStride * n);
 }
@@ -465,8 +480,14 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
   }
   const double largest = largest_overlap(results.overlap, begin, end);
   // Pairs apart have zero results and are left out: most candidates of a loose packing do not touch.
-  std::int32_t* list = touching_[static_cast<std::size_t>(part)].data();
-  const std::size_t count = kernels::list_touching(results.flags, begin, end, list);
+  std::int32_t* touching = touching_[static_cast<std::size_t>(part)].data();
+  const std::size_t count = kernels::list_touching(results.flags, begin, end, touching);
+  const std::int32_t* list = touching;
+  // The sum walks the contacts in key order: the front's and the rest's, each in key order, merged.
+  const std::size_t front_end = std::clamp(pairs_.front_end(part), begin, end);
+  if (front_end < end)
+    list = kernels::touching_in_key_order(list, count, static_cast<std::int32_t>(front_end), pairs_.key_rank().data(),
+                                          touching_by_key_[static_cast<std::size_t>(part)].data());
   const ForceSums sums = part == 0 ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
   add_second_particle_sums(pairs_.second().data(), second_particle_terms(results), list, count, sums);
   add_first_particle_sums(pairs_.first().data(), first_particle_terms(results), list, count, sums);
@@ -494,7 +515,9 @@ void Simulation::check_overlaps() const {
   const double limit = config_.safety.max_overlap;
   const double* overlap = results_.overlap.data();
   const Particles& p = particles_;
-  for (std::size_t q = 0; q < m; ++q) {
+  const KeyedRows rows = pairs_.rows();
+  for (std::size_t k = 0; k < m; ++k) {  // in key order: the message names the first such pair
+    const std::size_t q = rows.row(k);
     if (!(results_.flags[q] & kernels::kTouching)) continue;
     const auto i = static_cast<std::size_t>(pairs_.first()[q]), j = static_cast<std::size_t>(pairs_.second()[q]);
     if (!(overlap[q] <= limit * std::min(p.radius[i], p.radius[j])))
@@ -811,16 +834,22 @@ Sample Simulation::sample() const {
   s.displacement_rms = std::sqrt(disp_sq / static_cast<double>(n)) / spacing;
 
   // Contacts: P1 static part, Z, Z*, overlap and branch statistics.
+  // In key order, whatever the storage order: the sums' bits do not depend on it.
+  std::vector<std::int32_t> touching;
+  const KeyedRows rows = pairs_.rows();
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (results_.flags[rows.row(k)] & kernels::kTouching) touching.push_back(static_cast<std::int32_t>(rows.row(k)));
   auto results = const_cast<PairResults&>(results_).view();
-  kernels::reference::stress_sum(p.view(), pairs_.view(), results, 0, pairs_.size(), L, s.stress_static.data());
+  kernels::reference::stress_sum_listed(p.view(), pairs_.view(), results, touching.data(), touching.size(), L,
+                                        s.stress_static.data());
   std::vector<std::int32_t> contacts_of(n, 0);
   const auto& pi = pairs_.first();
   const auto& pj = pairs_.second();
   double overlap_sum = 0;
   std::int64_t sliding = 0, rolling = 0, torsion = 0, adhesive = 0;
-  for (std::size_t q = 0; q < pairs_.size(); ++q) {
+  for (const std::int32_t pair : touching) {
+    const auto q = static_cast<std::size_t>(pair);
     const auto flags = results_.flags[q];
-    if (!(flags & kernels::kTouching)) continue;
     const auto i = static_cast<std::size_t>(pi[q]), j = static_cast<std::size_t>(pj[q]);
     ++s.contacts;
     ++contacts_of[i];
@@ -836,8 +865,8 @@ Sample Simulation::sample() const {
   }
   // Z*: rattlers have fewer than 4 contacts (one pass, model.md section 4).
   std::int64_t contacts_between = 0;
-  for (std::size_t q = 0; q < pairs_.size(); ++q) {
-    if (!(results_.flags[q] & kernels::kTouching)) continue;
+  for (const std::int32_t pair : touching) {
+    const auto q = static_cast<std::size_t>(pair);
     if (contacts_of[static_cast<std::size_t>(pi[q])] >= 4 && contacts_of[static_cast<std::size_t>(pj[q])] >= 4)
       ++contacts_between;
   }

@@ -13,8 +13,10 @@ SimulationState Simulation::export_state() const {
   s.particles = particles_;
   s.pairs = pairs_.export_state();
   s.neighbors = neighbors_.export_state();
-  s.history = history_;
-  s.results = results_;
+  // In key order, as the pair list exports itself: the storage order is not part of the state.
+  const std::vector<std::int32_t>& by_key = pairs_.by_key();
+  s.history = history_keyed_apart_ || by_key.empty() ? history_ : history_.rows_in(by_key);
+  s.results = by_key.empty() ? results_ : results_.rows_in(by_key);
   s.history_keys = history_keys_;
   s.history_keyed_apart = history_keyed_apart_;
   s.next_reorder_step = next_reorder_step_;

@@ -168,17 +168,27 @@ void contact_loop(const ParticleView& p, const PairView& pairs, const HistoryVie
   }
 }
 
+namespace {
+void add_stress(const ParticleView& p, const PairView& pairs, const PairResultView& res, std::size_t k,
+                double box_length, double* sum9) {
+  if (!(res.flags[k] & kTouching)) return;
+  const std::size_t i = static_cast<std::size_t>(pairs.i[k]);
+  const std::size_t j = static_cast<std::size_t>(pairs.j[k]);
+  const Vec3 branch = minimum_image(load(p.x, p.y, p.z, i) - load(p.x, p.y, p.z, j), box_length);
+  const Eigen::Matrix3d s = stress_contribution(branch, load(res.fx, res.fy, res.fz, k));
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) sum9[3 * a + b] += s(a, b);
+}
+}  // namespace
+
 void stress_sum(const ParticleView& p, const PairView& pairs, const PairResultView& res,
                 std::size_t begin, std::size_t end, double box_length, double* sum9) {
-  for (std::size_t k = begin; k < end; ++k) {
-    if (!(res.flags[k] & kTouching)) continue;
-    const std::size_t i = static_cast<std::size_t>(pairs.i[k]);
-    const std::size_t j = static_cast<std::size_t>(pairs.j[k]);
-    const Vec3 branch = minimum_image(load(p.x, p.y, p.z, i) - load(p.x, p.y, p.z, j), box_length);
-    const Eigen::Matrix3d s = stress_contribution(branch, load(res.fx, res.fy, res.fz, k));
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) sum9[3 * a + b] += s(a, b);
-  }
+  for (std::size_t k = begin; k < end; ++k) add_stress(p, pairs, res, k, box_length, sum9);
+}
+
+void stress_sum_listed(const ParticleView& p, const PairView& pairs, const PairResultView& res,
+                       const std::int32_t* list, std::size_t count, double box_length, double* sum9) {
+  for (std::size_t t = 0; t < count; ++t) add_stress(p, pairs, res, static_cast<std::size_t>(list[t]), box_length, sum9);
 }
 
 }  // namespace swell::kernels::reference

@@ -2,6 +2,8 @@
 
 #include <immintrin.h>
 
+#include <algorithm>
+
 #include "swell/kernels/params.hpp"
 
 namespace swell::kernels {
@@ -35,6 +37,25 @@ std::size_t list_touching(const std::uint8_t* flags, std::size_t begin, std::siz
   }
 #endif
   return count + list_touching_scalar(flags, q, end, out + count);
+}
+
+const std::int32_t* touching_in_key_order(const std::int32_t* list, std::size_t count, std::int32_t split,
+                                          const std::int32_t* rank, std::int32_t* out) {
+  const std::size_t mid = static_cast<std::size_t>(std::lower_bound(list, list + count, split) - list);
+  if (mid == 0 || mid == count) return list;
+  // Few contacts form between filters, so the second run is usually short: each of its entries
+  // is placed by a binary search in the first, and the stretches between are copied whole.
+  const auto before = [rank](std::int32_t q, std::int32_t r) { return rank[q] < r; };
+  const std::int32_t* a = list;
+  std::int32_t* o = out;
+  for (std::size_t b = mid; b < count; ++b) {
+    const std::int32_t* at = std::lower_bound(a, list + mid, rank[list[b]], before);
+    o = std::copy(a, at, o);
+    *o++ = list[b];
+    a = at;
+  }
+  std::copy(a, list + mid, o);
+  return out;
 }
 
 }  // namespace swell::kernels

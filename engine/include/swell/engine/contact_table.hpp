@@ -1,11 +1,13 @@
 #pragma once
 // Contact history, one row per candidate pair, structure of arrays parallel to the pair list
-// (design.md). Kept across pair-list rebuilds by a linear merge of the old and new sorted keys.
+// (design.md), in the pair list's storage order. Kept across pair-list rebuilds by a linear merge
+// of the old and new keys in ascending order.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 #include "swell/engine/aligned.hpp"
+#include "swell/engine/keyed_rows.hpp"
 #include "swell/kernels/arrays.hpp"
 
 namespace swell {
@@ -19,11 +21,12 @@ struct ContactTable {
   std::size_t size() const { return max_overlap.size(); }
   void resize(std::size_t n);  // new rows are zero
   kernels::HistoryView view();
-  // Rows for new_keys into *this, carrying over the rows of `old` (keyed by old_keys) whose key
-  // appears in both, zero elsewhere (keys sorted). Every row is overwritten and the storage
-  // kept: no allocation once the arrays are large enough, for the frequent pair-list filtering.
-  void merge_from(const ContactTable& old, const std::vector<std::uint64_t>& old_keys,
-                  const std::vector<std::uint64_t>& new_keys);
+  // Rows for new_rows into *this, carrying over the rows of `old` (keyed by old_rows) whose key
+  // appears in both, zero elsewhere. Every row is overwritten and the storage kept: no
+  // allocation once the arrays are large enough, for the frequent pair-list filtering.
+  void merge_from(const ContactTable& old, const KeyedRows& old_rows, const KeyedRows& new_rows);
+  // The rows in the order `rows` lists them (a permutation of this table's rows).
+  ContactTable rows_in(const std::vector<std::int32_t>& rows) const;
 };
 
 // Per-pair results of the contact kernel, parallel to the pair list.
@@ -32,8 +35,8 @@ struct PairResults {
   aligned_vector<std::uint8_t> flags;
   void resize(std::size_t n);
   kernels::PairResultView view();
-  void merge_from(const PairResults& old, const std::vector<std::uint64_t>& old_keys,
-                  const std::vector<std::uint64_t>& new_keys);  // as ContactTable::merge_from
+  void merge_from(const PairResults& old, const KeyedRows& old_rows, const KeyedRows& new_rows);  // as ContactTable's
+  PairResults rows_in(const std::vector<std::int32_t>& rows) const;  // as ContactTable's
 };
 
 }  // namespace swell

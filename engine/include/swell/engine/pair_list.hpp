@@ -1,12 +1,15 @@
 #pragma once
-// Candidate pairs within a_i + a_j + skin, sorted by (id_i, id_j) with id_i < id_j, and the
-// rebuild test that accounts for displacement and radius growth since the last build.
+// Candidate pairs within a_i + a_j + skin, with id_i < id_j, and the rebuild test that accounts
+// for displacement and radius growth since the last build. A build or filter stores them sorted
+// by key (id_i, id_j); arrange() may then store the pairs in contact first (storage order), and
+// by_key() gives the key order back.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 #include "swell/engine/aligned.hpp"
 #include "swell/engine/cell_list.hpp"
+#include "swell/engine/keyed_rows.hpp"
 #include "swell/engine/particles.hpp"
 #include "swell/kernels/arrays.hpp"
 
@@ -34,9 +37,15 @@ class PairList {
   // Finds every pair with minimum-image distance < a_i + a_j + skin. Remembers positions and
   // radii for the rebuild test.
   void build(const Particles& particles, double box_length, double skin);
-  // The pairs of `wider` now within a_i + a_j + skin: a subsequence, so sorted by key as well.
-  // Complete (every pair within the skin) while skin <= wider.skin_left(). No cell list.
+  // The pairs of `wider` (in key order: never arranged) now within a_i + a_j + skin: a
+  // subsequence, so sorted by key as well. Complete (every pair within the skin) while
+  // skin <= wider.skin_left(). No cell list.
   void filter(const PairList& wider, const Particles& particles, double box_length, double skin);
+  // Re-stores the pairs (which must be in key order) so that within [0, boundary) and within
+  // [boundary, size()) those with front[k] != 0 (k: key order) come first, each group in key
+  // order. The kernel then finds the contacts side by side in full batches; the force sum walks
+  // them in key order through by_key() and key_rank(), so no result depends on this order.
+  void arrange(const std::vector<std::uint8_t>& front, std::size_t boundary);
   // True when some pair outside the list may have come into contact: twice the largest
   // displacement plus twice the largest radius increase reaches the skin.
   bool needs_rebuild(const Particles& particles) const;
@@ -70,7 +79,17 @@ class PairList {
   Bounds bounds() const { return {travel_, growth_, r_max0_, skin_}; }
 
   std::size_t size() const { return key_.size(); }
-  const std::vector<std::uint64_t>& keys() const { return key_; }
+  const std::vector<std::uint64_t>& keys() const { return key_; }  // storage order
+  // The storage slots in ascending key order; empty while the pairs are stored in key order.
+  const std::vector<std::int32_t>& by_key() const { return by_key_; }
+  // Each slot's place in key order (its index in by_key()); empty while by_key() is.
+  const std::vector<std::int32_t>& key_rank() const { return rank_; }
+  // The first slot after the front of part 0 or 1 (arrange()); size() while the pairs are in
+  // key order, when the whole list counts as front.
+  std::size_t front_end(int part) const { return front_end_[part == 0 ? 0 : 1]; }
+  KeyedRows rows() const { return {key_, by_key_}; }
+  // The slot of the pair with this key, or size() if it is not in the list.
+  std::size_t find(std::uint64_t key) const;
   const aligned_vector<std::int32_t>& first() const { return i_; }
   const aligned_vector<std::int32_t>& second() const { return j_; }
   kernels::PairView view() const { return {i_.data(), j_.data()}; }
@@ -80,9 +99,14 @@ class PairList {
 
  private:
   void remember_build(const Particles& particles, double skin);  // positions, radii and bounds reset
+  void in_key_order();  // forgets an arrangement: the pairs as stored are in key order
   CellList cells_;
   aligned_vector<std::int32_t> i_, j_;
   std::vector<std::uint64_t> key_;
+  std::vector<std::int32_t> by_key_, rank_;  // empty in key order
+  std::vector<std::uint64_t> spare_key_;      // arrange()'s storage, kept between calls
+  aligned_vector<std::int32_t> spare_i_, spare_j_;
+  std::size_t front_end_[2] = {0, 0};
   aligned_vector<double> x0_, y0_, z0_, r0_;
   double skin_ = 0.0;
   double travel_ = 0.0, growth_ = 1.0, r_max0_ = 0.0;

@@ -61,6 +61,9 @@ class Simulation {
   // set of forces, the two sets added per particle. This changes the order of the force sums,
   // so results depend on it (round-off only); kSplitPairs is the default of every run.
   void set_split_pairs(std::size_t min_pairs) { split_pairs_ = min_pairs; }
+  // For tests and benchmarks: whether pair-list rebuilds store the pairs in contact first
+  // (PairList::arrange; the default) or keep the key order. No result depends on it.
+  void set_contacts_first(bool on) { contacts_first_ = on; }
   static constexpr std::size_t kSplitPairs = 50000;
   int threads() const { return threads_; }
 
@@ -87,6 +90,10 @@ class Simulation {
   Sample sample() const;
 
   const Particles& particles() const { return particles_; }
+  // The candidate pairs, their history and their last results, one row per pair in the pair
+  // list's storage order: row q belongs to the pair with key pairs().keys()[q], and
+  // pairs().find(key) gives a pair's row. (The storage order puts contacts first; every sum
+  // and every output walks the pairs in key order.)
   const PairList& pairs() const { return pairs_; }
   const ContactTable& history() const { return history_; }
   const PairResults& pair_results() const { return results_; }
@@ -178,6 +185,7 @@ class Simulation {
   int threads_ = 1;
   static constexpr int kParts = 2;
   std::size_t split_pairs_ = kSplitPairs;
+  bool contacts_first_ = true;
   Particles particles_;
   PairList neighbors_;  // pairs within build_skin(), from cells; the pair list is filtered from it
   PairList pairs_;      // pairs within pair_skin(): the kernel's candidates
@@ -186,8 +194,11 @@ class Simulation {
   ContactTable spare_history_;  // the storage rebuild_pairs() merges into, then swaps in
   PairResults spare_results_;
   std::vector<std::uint64_t> old_keys_;  // rebuild_pairs()'s copy of the keys before the rebuild
+  std::vector<std::int32_t> old_by_key_;  // and of their slots in key order
+  std::vector<std::uint8_t> front_;      // rebuild_pairs(): which new pairs touched in the last step
   aligned_vector<double> packed_;  // the kernel's packed copy of the particles, refilled every step
-  std::array<std::vector<std::int32_t>, kParts> touching_;  // each part's pairs in contact, in pair order
+  std::array<std::vector<std::int32_t>, kParts> touching_;  // each part's pairs in contact, in storage order
+  std::array<std::vector<std::int32_t>, kParts> touching_by_key_;  // the same in key order, when they differ
   aligned_vector<double> part_sums_;  // the second part's F and q sums: fx, fy, fz, tx, ty, tz, n each
   std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
   bool history_keyed_apart_ = false;

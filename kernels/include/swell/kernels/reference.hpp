@@ -59,5 +59,8 @@ void contact_loop(const ParticleView& particles, const PairView& pairs, const Hi
 // Sum of r_ij (x) F_ij over pairs [begin, end), row-major 3x3 added into sum9.
 void stress_sum(const ParticleView& particles, const PairView& pairs, const PairResultView& results,
                 std::size_t begin, std::size_t end, double box_length, double* sum9);
+// The same over the pairs list[0..count), in that order.
+void stress_sum_listed(const ParticleView& particles, const PairView& pairs, const PairResultView& results,
+                       const std::int32_t* list, std::size_t count, double box_length, double* sum9);
 
 }  // namespace swell::kernels::reference

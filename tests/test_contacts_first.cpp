@@ -47,6 +47,20 @@ bool rearranged(const PairList& pairs) {
   return false;
 }
 
+// The same particles by id, bit for bit, whatever their memory order (a filter at another step
+// may rebuild from cells and re-order the particles then).
+void expect_bitwise_same_by_id(const Particles& a, const Particles& b) {
+  ASSERT_EQ(a.size(), b.size());
+  std::vector<std::size_t> in_b(b.size());
+  for (std::size_t k = 0; k < b.size(); ++k) in_b[static_cast<std::size_t>(b.id[k])] = k;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const std::size_t q = in_b[static_cast<std::size_t>(a.id[k])];
+    for (auto field : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz,
+                       &Particles::wx, &Particles::wy, &Particles::wz, &Particles::fx, &Particles::tz, &Particles::radius})
+      ASSERT_EQ(std::memcmp(&(a.*field)[k], &(b.*field)[q], sizeof(double)), 0) << "particle id " << a.id[k];
+  }
+}
+
 void expect_same_samples(const Simulation& a, const Simulation& b) {
   const Sample sa = a.sample(), sb = b.sample();
   EXPECT_EQ(std::memcmp(sa.stress.data(), sb.stress.data(), sizeof(double) * 9), 0);
@@ -169,4 +183,44 @@ TEST(ContactsFirst, RunContinuedFromAnArrangedStateIsBitwiseTheSame) {
   ASSERT_EQ(whole.step_count(), rest.step_count());
   expect_bitwise_same(whole.particles(), rest.particles());
   expect_same_samples(whole, rest);
+}
+
+TEST(ContactsFirst, SplitRunsAreBitwiseTheSameInBothOrders) {
+  // Every pair list split in two from the start: each part is arranged on its own.
+  const Config c = loose_growth();
+  Simulation first(c), keyed(c);
+  keyed.set_contacts_first(false);
+  first.set_split_pairs(0);
+  keyed.set_split_pairs(0);
+  std::int64_t steps_rearranged = 0;
+  while (!first.finished()) {
+    ASSERT_LT(first.step_count(), kStepCap) << "the run does not finish";
+    first.step();
+    keyed.step();
+    steps_rearranged += rearranged(first.pairs()) ? 1 : 0;
+  }
+  EXPECT_GT(steps_rearranged, first.step_count() / 10);
+  expect_bitwise_same_by_id(first.particles(), keyed.particles());
+  expect_same_samples(first, keyed);
+}
+
+TEST(ContactsFirst, NewSplitMidRunArrangesEachPartForIt) {
+  // The split point is a place in key order; an arrangement made for another one would mix the
+  // two halves in each part's slots. set_split_pairs() filters the list anew then.
+  Simulation sim(loose_growth());
+  while (sim.volume_fraction() < 0.4 || !rearranged(sim.pairs())) {
+    ASSERT_LT(sim.step_count(), kStepCap) << "no arranged pair list after nu = 0.4";
+    sim.step();
+  }
+  const std::int64_t builds = sim.pair_list_builds();
+  sim.set_split_pairs(0);
+  EXPECT_EQ(sim.pair_list_builds(), builds + 1);
+  const std::size_t m = sim.pairs().size(), boundary = std::min(m, 8 * ((m + 15) / 16));
+  ASSERT_LT(boundary, m);
+  const auto& rank = sim.pairs().key_rank();
+  ASSERT_EQ(rank.size(), m) << "still arranged";
+  for (std::size_t q = 0; q < m; ++q)
+    ASSERT_EQ(q < boundary, static_cast<std::size_t>(rank[q]) < boundary) << "slot " << q;
+  for (int s = 0; s < 1000 && !sim.finished(); ++s) sim.step();  // and it steps on
+  EXPECT_GT(sim.sample().contacts, 0);
 }

@@ -102,6 +102,7 @@ void PairList::arrange(const std::vector<std::uint8_t>& front, std::size_t bound
   const std::size_t m = key_.size();
   by_key_.resize(m);
   rank_.resize(m);
+  arranged_boundary_ = boundary;
   std::size_t slot = 0;
   for (int part = 0; part < 2; ++part) {
     const std::size_t begin = part == 0 ? 0 : boundary, end = part == 0 ? boundary : m;

@@ -151,14 +151,21 @@ void Simulation::rebuild_pairs(bool from_cells) {
   pairs_.filter(neighbors_, particles_, box, std::min(skin, neighbors_.skin()));
   // The pairs that touched in the last step go in front: contacts last, so until the next
   // filter the kernel finds most of them side by side, in full batches, instead of spread
-  // among the candidates apart (a loose packing has three candidates for each contact).
+  // among the candidates apart (a loose packing has three candidates for each contact). Where
+  // nearly every candidate touches, the key order is as good and the sum needs no merge.
   const KeyedRows old_rows{old_keys_, old_by_key_};
   if (contacts_first_) {
     front_.assign(pairs_.size(), 0);
+    std::size_t touching = 0;
     for_every_new_row(
         old_rows, pairs_.rows(),
-        [&](std::size_t a, std::size_t b) { front_[b] = results_.flags[a] & kernels::kTouching; }, [](std::size_t) {});
-    pairs_.arrange(front_, part_boundary());
+        [&](std::size_t a, std::size_t b) {
+          front_[b] = results_.flags[a] & kernels::kTouching;
+          touching += front_[b];
+        },
+        [](std::size_t) {});
+    if (static_cast<double>(touching) < kContactsFirstBelow * static_cast<double>(pairs_.size()))
+      pairs_.arrange(front_, part_boundary());
   }
   // Into the spare tables, whose storage is kept: the pair list is filtered every ~50 steps.
   const std::vector<std::int32_t> in_key_order;
@@ -431,6 +438,11 @@ void Simulation::compute_forces(double dt) {
   for (std::size_t i = 0; i < particles_.size(); ++i)
     background_damping(k, i, k.vx[i], k.vy[i], k.vz[i], k.wx[i], k.wy[i], k.wz[i], k.radius[i], gb, gbr);
   add_contact_forces(dt);
+}
+
+void Simulation::set_split_pairs(std::size_t min_pairs) {
+  split_pairs_ = min_pairs;
+  if (!pairs_.arranged_for(part_boundary())) rebuild_pairs(false);
 }
 
 std::size_t Simulation::part_boundary() const {

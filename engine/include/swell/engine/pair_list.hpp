@@ -88,6 +88,8 @@ class PairList {
   // key order, when the whole list counts as front.
   std::size_t front_end(int part) const { return front_end_[part == 0 ? 0 : 1]; }
   KeyedRows rows() const { return {key_, by_key_}; }
+  // Whether the storage fits parts split at `boundary`: in key order, or arranged for it.
+  bool arranged_for(std::size_t boundary) const { return by_key_.empty() || arranged_boundary_ == boundary; }
   // The slot of the pair with this key, or size() if it is not in the list.
   std::size_t find(std::uint64_t key) const;
   const aligned_vector<std::int32_t>& first() const { return i_; }
@@ -107,6 +109,7 @@ class PairList {
   std::vector<std::uint64_t> spare_key_;      // arrange()'s storage, kept between calls
   aligned_vector<std::int32_t> spare_i_, spare_j_;
   std::size_t front_end_[2] = {0, 0};
+  std::size_t arranged_boundary_ = 0;  // the part boundary arrange() was given
   aligned_vector<double> x0_, y0_, z0_, r0_;
   double skin_ = 0.0;
   double travel_ = 0.0, growth_ = 1.0, r_max0_ = 0.0;

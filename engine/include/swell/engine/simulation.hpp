@@ -59,10 +59,12 @@ class Simulation {
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
   // Pair lists of at least `min_pairs` pairs are split into two parts, each summed into its own
   // set of forces, the two sets added per particle. This changes the order of the force sums,
-  // so results depend on it (round-off only); kSplitPairs is the default of every run.
-  void set_split_pairs(std::size_t min_pairs) { split_pairs_ = min_pairs; }
+  // so results depend on it (round-off only); kSplitPairs is the default of every run. The
+  // pairs are stored in contact first within each part, so a new split filters them anew.
+  void set_split_pairs(std::size_t min_pairs);
   // For tests and benchmarks: whether pair-list rebuilds store the pairs in contact first
-  // (PairList::arrange; the default) or keep the key order. No result depends on it.
+  // (PairList::arrange; the default, where fewer than 95% of the candidates touch) or keep the
+  // key order. No result depends on it.
   void set_contacts_first(bool on) { contacts_first_ = on; }
   static constexpr std::size_t kSplitPairs = 50000;
   int threads() const { return threads_; }
@@ -186,6 +188,8 @@ class Simulation {
   static constexpr int kParts = 2;
   std::size_t split_pairs_ = kSplitPairs;
   bool contacts_first_ = true;
+  // Rebuilds store the contacts first when fewer than this fraction of the candidates touch.
+  static constexpr double kContactsFirstBelow = 0.95;
   Particles particles_;
   PairList neighbors_;  // pairs within build_skin(), from cells; the pair list is filtered from it
   PairList pairs_;      // pairs within pair_skin(): the kernel's candidates

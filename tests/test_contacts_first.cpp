@@ -47,6 +47,26 @@ bool rearranged(const PairList& pairs) {
   return false;
 }
 
+// Steps both runs, `first` arranged and `keyed` not, to the end of the growth; returns the
+// number of steps after which first's pairs were stored out of key order.
+std::int64_t run_side_by_side(Simulation& first, Simulation& keyed) {
+  std::int64_t steps_rearranged = 0;
+  while (!first.finished()) {
+    if (first.step_count() >= kStepCap) {
+      ADD_FAILURE() << "the run does not finish";
+      break;
+    }
+    first.step();
+    keyed.step();
+    steps_rearranged += rearranged(first.pairs()) ? 1 : 0;
+    if (!keyed.pairs().by_key().empty()) {
+      ADD_FAILURE() << "the run without the arrangement was arranged";
+      break;
+    }
+  }
+  return steps_rearranged;
+}
+
 // The same particles by id, bit for bit, whatever their memory order (a filter at another step
 // may rebuild from cells and re-order the particles then).
 void expect_bitwise_same_by_id(const Particles& a, const Particles& b) {
@@ -136,14 +156,7 @@ TEST(ContactsFirst, StorageOrderChangesNoBitOfARun) {
   const Config c = loose_growth();
   Simulation first(c), keyed(c);
   keyed.set_contacts_first(false);
-  std::int64_t steps_rearranged = 0;
-  while (!first.finished()) {
-    ASSERT_LT(first.step_count(), kStepCap) << "the run does not finish";
-    first.step();
-    keyed.step();
-    steps_rearranged += rearranged(first.pairs()) ? 1 : 0;
-    ASSERT_TRUE(keyed.pairs().by_key().empty());
-  }
+  const std::int64_t steps_rearranged = run_side_by_side(first, keyed);
   ASSERT_TRUE(keyed.finished());
   // The arrangement must have been in effect for much of the run, or nothing was tested.
   EXPECT_GT(steps_rearranged, first.step_count() / 2);
@@ -192,13 +205,8 @@ TEST(ContactsFirst, SplitRunsAreBitwiseTheSameInBothOrders) {
   keyed.set_contacts_first(false);
   first.set_split_pairs(0);
   keyed.set_split_pairs(0);
-  std::int64_t steps_rearranged = 0;
-  while (!first.finished()) {
-    ASSERT_LT(first.step_count(), kStepCap) << "the run does not finish";
-    first.step();
-    keyed.step();
-    steps_rearranged += rearranged(first.pairs()) ? 1 : 0;
-  }
+  const std::int64_t steps_rearranged = run_side_by_side(first, keyed);
+  ASSERT_TRUE(keyed.finished());
   EXPECT_GT(steps_rearranged, first.step_count() / 10);
   expect_bitwise_same_by_id(first.particles(), keyed.particles());
   expect_same_samples(first, keyed);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 namespace swell {
 namespace {
@@ -100,6 +101,8 @@ void PairList::filter(const PairList& wider, const Particles& p, double box_leng
 
 void PairList::arrange(const std::vector<std::uint8_t>& front, std::size_t boundary) {
   const std::size_t m = key_.size();
+  if (!by_key_.empty() || front.size() != m || boundary > m)
+    throw std::logic_error("PairList::arrange: the pairs are not in key order, or the flags do not fit them");
   by_key_.resize(m);
   rank_.resize(m);
   arranged_boundary_ = boundary;

@@ -59,8 +59,9 @@ class Simulation {
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
   // Pair lists of at least `min_pairs` pairs are split into two parts, each summed into its own
   // set of forces, the two sets added per particle. This changes the order of the force sums,
-  // so results depend on it (round-off only); kSplitPairs is the default of every run. The
-  // pairs are stored in contact first within each part, so a new split filters them anew.
+  // so results depend on it (round-off only); kSplitPairs is the default of every run. Each
+  // part stores its contacts first on its own: pairs arranged for another split point are
+  // filtered anew.
   void set_split_pairs(std::size_t min_pairs);
   // For tests and benchmarks: whether pair-list rebuilds store the pairs in contact first
   // (PairList::arrange; the default, where fewer than 95% of the candidates touch) or keep the

@@ -232,3 +232,27 @@ TEST(ContactsFirst, NewSplitMidRunArrangesEachPartForIt) {
   for (int s = 0; s < 1000 && !sim.finished(); ++s) sim.step();  // and it steps on
   EXPECT_GT(sim.sample().contacts, 0);
 }
+
+TEST(ContactsFirst, TouchingRowsComeInKeyOrderEachTouchingOnce) {
+  Simulation sim(loose_growth());
+  while (sim.volume_fraction() < 0.4 || !rearranged(sim.pairs())) {
+    ASSERT_LT(sim.step_count(), kStepCap) << "no arranged pair list after nu = 0.4";
+    sim.step();
+  }
+  const std::vector<std::int32_t> rows = sim.touching_rows_in_key_order();
+  const auto& keys = sim.pairs().keys();
+  const auto& flags = sim.pair_results().flags;
+  std::size_t touching = 0;
+  for (std::uint8_t f : flags) touching += (f & kernels::kTouching) ? 1 : 0;
+  ASSERT_GT(touching, 1u);
+  ASSERT_EQ(rows.size(), touching);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const auto q = static_cast<std::size_t>(rows[k]);
+    EXPECT_TRUE(flags[q] & kernels::kTouching) << "row " << q;
+    if (k > 0) EXPECT_LT(keys[static_cast<std::size_t>(rows[k - 1])], keys[q]) << "at " << k;
+  }
+  // The storage order differs: the test would pass on rows taken as stored only by chance.
+  bool stored_in_key_order = true;
+  for (std::size_t k = 1; k < rows.size(); ++k) stored_in_key_order &= rows[k - 1] < rows[k];
+  EXPECT_FALSE(stored_in_key_order);
+}

@@ -55,31 +55,4 @@ void PairResults::merge_from(const PairResults& old, const KeyedRows& old_rows, 
       });
 }
 
-namespace {
-template <class T>
-void gather_rows(const aligned_vector<T>& from, const std::vector<std::int32_t>& rows, aligned_vector<T>& to) {
-  to.resize(rows.size());
-  for (std::size_t k = 0; k < rows.size(); ++k) to[k] = from[static_cast<std::size_t>(rows[k])];
-}
-}  // namespace
-
-ContactTable ContactTable::rows_in(const std::vector<std::int32_t>& rows) const {
-  ContactTable t;
-  gather_rows(max_overlap, rows, t.max_overlap);
-  gather_rows(slide_x, rows, t.slide_x), gather_rows(slide_y, rows, t.slide_y), gather_rows(slide_z, rows, t.slide_z);
-  gather_rows(roll_x, rows, t.roll_x), gather_rows(roll_y, rows, t.roll_y), gather_rows(roll_z, rows, t.roll_z);
-  gather_rows(twist_x, rows, t.twist_x), gather_rows(twist_y, rows, t.twist_y), gather_rows(twist_z, rows, t.twist_z);
-  return t;
-}
-
-PairResults PairResults::rows_in(const std::vector<std::int32_t>& rows) const {
-  PairResults r;
-  gather_rows(fx, rows, r.fx), gather_rows(fy, rows, r.fy), gather_rows(fz, rows, r.fz);
-  gather_rows(tix, rows, r.tix), gather_rows(tiy, rows, r.tiy), gather_rows(tiz, rows, r.tiz);
-  gather_rows(tjx, rows, r.tjx), gather_rows(tjy, rows, r.tjy), gather_rows(tjz, rows, r.tjz);
-  gather_rows(normal_force, rows, r.normal_force), gather_rows(overlap, rows, r.overlap);
-  gather_rows(flags, rows, r.flags);
-  return r;
-}
-
 }  // namespace swell

@@ -255,10 +255,8 @@ void RunOutput::finish(const Simulation& sim, const Sample& last, const std::str
     const auto& res = sim.pair_results();
     std::vector<std::int64_t> pair_ids;
     std::vector<double> overlap, max_overlap, normal_force, force, torque_i, torque_j, slide, roll, twist;
-    const KeyedRows rows = pairs.rows();
-    for (std::size_t k = 0; k < rows.size(); ++k) {  // in key order, whatever the storage order
-      const std::size_t q = rows.row(k);
-      if (!(res.flags[q] & kernels::kTouching)) continue;
+    for (const std::int32_t row : sim.touching_rows_in_key_order()) {
+      const auto q = static_cast<std::size_t>(row);
       const auto i = static_cast<std::size_t>(pairs.first()[q]), j = static_cast<std::size_t>(pairs.second()[q]);
       pair_ids.push_back(p.id[i]);
       pair_ids.push_back(p.id[j]);

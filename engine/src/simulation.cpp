@@ -520,17 +520,22 @@ void Simulation::add_contact_forces(double dt) {
                                   particles_.size(), 0.0);
 }
 
+std::vector<std::int32_t> Simulation::touching_rows_in_key_order() const {
+  std::vector<std::int32_t> touching;
+  const KeyedRows rows = pairs_.rows();
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (results_.flags[rows.row(k)] & kernels::kTouching) touching.push_back(static_cast<std::int32_t>(rows.row(k)));
+  return touching;
+}
+
 void Simulation::check_overlaps() const {
   // Called when the largest overlap exceeds limit * (smallest radius): only then is the
   // per-pair test against each pair's own smaller radius needed.
-  const std::size_t m = pairs_.size();
   const double limit = config_.safety.max_overlap;
   const double* overlap = results_.overlap.data();
   const Particles& p = particles_;
-  const KeyedRows rows = pairs_.rows();
-  for (std::size_t k = 0; k < m; ++k) {  // in key order: the message names the first such pair
-    const std::size_t q = rows.row(k);
-    if (!(results_.flags[q] & kernels::kTouching)) continue;
+  for (const std::int32_t row : touching_rows_in_key_order()) {  // the message names the first such pair
+    const auto q = static_cast<std::size_t>(row);
     const auto i = static_cast<std::size_t>(pairs_.first()[q]), j = static_cast<std::size_t>(pairs_.second()[q]);
     if (!(overlap[q] <= limit * std::min(p.radius[i], p.radius[j])))
       throw NumericalError(fmt::format(
@@ -847,10 +852,7 @@ Sample Simulation::sample() const {
 
   // Contacts: P1 static part, Z, Z*, overlap and branch statistics.
   // In key order, whatever the storage order: the sums' bits do not depend on it.
-  std::vector<std::int32_t> touching;
-  const KeyedRows rows = pairs_.rows();
-  for (std::size_t k = 0; k < rows.size(); ++k)
-    if (results_.flags[rows.row(k)] & kernels::kTouching) touching.push_back(static_cast<std::int32_t>(rows.row(k)));
+  const std::vector<std::int32_t> touching = touching_rows_in_key_order();
   auto results = const_cast<PairResults&>(results_).view();
   kernels::reference::stress_sum_listed(p.view(), pairs_.view(), results, touching.data(), touching.size(), L,
                                         s.stress_static.data());

@@ -14,9 +14,17 @@ SimulationState Simulation::export_state() const {
   s.pairs = pairs_.export_state();
   s.neighbors = neighbors_.export_state();
   // In key order, as the pair list exports itself: the storage order is not part of the state.
-  const std::vector<std::int32_t>& by_key = pairs_.by_key();
-  s.history = history_keyed_apart_ || by_key.empty() ? history_ : history_.rows_in(by_key);
-  s.results = by_key.empty() ? results_ : results_.rows_in(by_key);
+  // Every key is in both lists, so the merge copies every row into its key-order place.
+  if (pairs_.by_key().empty()) {
+    s.history = history_;
+    s.results = results_;
+  } else {
+    const std::vector<std::int32_t> in_key_order;
+    const KeyedRows exported{s.pairs.keys, in_key_order};
+    s.history = history_keyed_apart_ ? history_ : ContactTable{};
+    if (!history_keyed_apart_) s.history.merge_from(history_, pairs_.rows(), exported);
+    s.results.merge_from(results_, pairs_.rows(), exported);
+  }
   s.history_keys = history_keys_;
   s.history_keyed_apart = history_keyed_apart_;
   s.next_reorder_step = next_reorder_step_;

@@ -25,8 +25,6 @@ struct ContactTable {
   // appears in both, zero elsewhere. Every row is overwritten and the storage kept: no
   // allocation once the arrays are large enough, for the frequent pair-list filtering.
   void merge_from(const ContactTable& old, const KeyedRows& old_rows, const KeyedRows& new_rows);
-  // The rows in the order `rows` lists them (a permutation of this table's rows).
-  ContactTable rows_in(const std::vector<std::int32_t>& rows) const;
 };
 
 // Per-pair results of the contact kernel, parallel to the pair list.
@@ -36,7 +34,6 @@ struct PairResults {
   void resize(std::size_t n);
   kernels::PairResultView view();
   void merge_from(const PairResults& old, const KeyedRows& old_rows, const KeyedRows& new_rows);  // as ContactTable's
-  PairResults rows_in(const std::vector<std::int32_t>& rows) const;  // as ContactTable's
 };
 
 }  // namespace swell

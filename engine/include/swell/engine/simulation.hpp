@@ -100,6 +100,9 @@ class Simulation {
   const PairList& pairs() const { return pairs_; }
   const ContactTable& history() const { return history_; }
   const PairResults& pair_results() const { return results_; }
+  // The rows of the pairs that touch in the last results, in key order: what the samples, the
+  // contact output and the overlap check walk, so that none depends on the storage order.
+  std::vector<std::int32_t> touching_rows_in_key_order() const;
   double lattice_spacing() const;
   std::int64_t pair_list_builds() const { return pairs_.builds(); }  // filtered from the neighbour list
   std::int64_t neighbor_list_builds() const { return neighbors_.builds(); }  // from cells

@@ -249,9 +249,12 @@ TEST(ContactsFirst, TouchingRowsComeInKeyOrderEachTouchingOnce) {
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const auto q = static_cast<std::size_t>(rows[k]);
     EXPECT_TRUE(flags[q] & kernels::kTouching) << "row " << q;
-    if (k > 0) EXPECT_LT(keys[static_cast<std::size_t>(rows[k - 1])], keys[q]) << "at " << k;
+    if (k > 0) {
+      EXPECT_LT(keys[static_cast<std::size_t>(rows[k - 1])], keys[q]) << "at " << k;
+    }
   }
-  // The storage order differs: the test would pass on rows taken as stored only by chance.
+  // Some touching pair is stored out of key order here (a contact formed since the last filter
+  // is stored after the front), or rows taken in storage order would pass the test as well.
   bool stored_in_key_order = true;
   for (std::size_t k = 1; k < rows.size(); ++k) stored_in_key_order &= rows[k - 1] < rows[k];
   EXPECT_FALSE(stored_in_key_order);

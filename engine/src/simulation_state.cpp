@@ -21,8 +21,8 @@ SimulationState Simulation::export_state() const {
   } else {
     const std::vector<std::int32_t> in_key_order;
     const KeyedRows exported{s.pairs.keys, in_key_order};
-    s.history = history_keyed_apart_ ? history_ : ContactTable{};
-    if (!history_keyed_apart_) s.history.merge_from(history_, pairs_.rows(), exported);
+    if (history_keyed_apart_) s.history = history_;  // keyed by history_keys_, not by the pair list
+    else s.history.merge_from(history_, pairs_.rows(), exported);
     s.results.merge_from(results_, pairs_.rows(), exported);
   }
   s.history_keys = history_keys_;

@@ -6,6 +6,8 @@
 //    growth continues from the state's solid fraction towards 0.75 (a state at 0.75 relaxes).
 //    SWELL_SPLIT_PAIRS=M splits pair lists of at least M pairs in two parts (default
 //    Simulation::kSplitPairs), so that the threads:2 runs of a small state use two threads.
+//    SWELL_PARTICLE_ROWS=0 keeps the particles in the arrays (Simulation::set_particle_rows),
+//    for comparing one binary both ways (bench/ab_steps.sh with a wrapper script).
 // Run: build/bench/bench_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -61,6 +63,7 @@ void BM_StepState(benchmark::State& state, std::string path, KernelKind kernel, 
   Simulation sim = *cached;
   sim.set_threads(threads);
   if (const char* split = std::getenv("SWELL_SPLIT_PAIRS")) sim.set_split_pairs(std::strtoull(split, nullptr, 10));
+  if (const char* rows = std::getenv("SWELL_PARTICLE_ROWS")) sim.set_particle_rows(std::string(rows) != "0");
   run_steps(state, sim);
   state.SetLabel(std::filesystem::path(path).stem().string() + " " + kernel_name(kernel));
   const Sample s = sim.sample();

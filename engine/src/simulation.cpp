@@ -13,6 +13,10 @@
 #include <string>
 #include <utility>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include "swell/engine/random.hpp"
 #include "swell/engine/stability.hpp"
 #include "swell/kernels/contact_loop.hpp"
@@ -364,6 +368,140 @@ struct PairTerms {
 PairTerms first_particle_terms(const kernels::PairResultView& r) { return {r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz}; }
 PairTerms second_particle_terms(const kernels::PairResultView& r) { return {r.fx, r.fy, r.fz, r.tjx, r.tjy, r.tjz}; }
 
+#if defined(__AVX2__)
+// kick_drift_grow on the particles in rows ([x y z a][vx vy vz wx][wy wz im ii], the forces in
+// [fx fy fz tx][ty tz 0 0]), operation for operation, one particle's row per 256-bit vector:
+// the same bits without the copy into the kernel's rows that the arrays need every step
+// (docs/benchmarks.md, "Nineteenth session"). Lane by lane: x * 1 + v dt = x + v dt, and the
+// radius lane takes a * factor + wx * 0 = a * factor; the inverse mass and inertia, broadcast
+// from their lanes, scale the forces and torques; the zero lanes of a force row stay zero. The
+// masses are not kept: export_rows() computes them from the radii as this loop's arrays twin
+// does. The checks' sums add in another order, which only their finiteness is read for.
+template <bool Grow, bool Owed>
+FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
+                          double half, double dt, double factor, double density, double gamma_b, double gamma_br,
+                          bool resync) {
+  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
+  const double f2 = factor * factor;
+  const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
+  const __m256d owed_v = _mm256_set1_pd(owed), half_v = _mm256_set1_pd(half), factor_v = _mm256_set1_pd(factor);
+  const __m256d keep_grow = _mm256_setr_pd(1.0, 1.0, 1.0, Grow ? factor : 1.0);
+  const __m256d drift = _mm256_setr_pd(dt, dt, dt, 0.0);
+  const __m256d inverses = _mm256_setr_pd(1.0, 1.0, inv3, inv5);
+  const __m256d minus_gb = _mm256_set1_pd(-gamma_b), minus_gbr = _mm256_set1_pd(-gamma_br), zero = _mm256_setzero_pd();
+  // Four sets of accumulators, so that their chains of dependent adds do not bound the loop.
+  struct Sums {
+    __m256d largest, smallest, check, positions;
+  };
+  Sums acc[4];
+  for (Sums& u : acc) u = {zero, _mm256_set1_pd(std::numeric_limits<double>::infinity()), zero, zero};
+  auto one = [&](std::size_t i, Sums& u) __attribute__((always_inline)) {
+    double* pr = P + 12 * i;
+    double* fr = FR + 8 * i;
+    __m256d a = _mm256_load_pd(pr), b = _mm256_load_pd(pr + 4), c = _mm256_load_pd(pr + 8);
+    const __m256d im = _mm256_broadcast_sd(pr + 10), ii = _mm256_broadcast_sd(pr + 11);
+    const __m256d tb = _mm256_mul_pd(_mm256_load_pd(fr), _mm256_blend_pd(im, ii, 0x8));
+    const __m256d tc = _mm256_mul_pd(_mm256_load_pd(fr + 4), ii);
+    if constexpr (Owed) {
+      b = _mm256_add_pd(b, _mm256_mul_pd(tb, owed_v));
+      c = _mm256_add_pd(c, _mm256_mul_pd(tc, owed_v));
+      u.check = _mm256_add_pd(u.check, _mm256_add_pd(b, c));
+    }
+    b = _mm256_add_pd(b, _mm256_mul_pd(tb, half_v));
+    c = _mm256_add_pd(c, _mm256_mul_pd(tc, half_v));
+    a = _mm256_add_pd(_mm256_mul_pd(a, keep_grow), _mm256_mul_pd(b, drift));
+    if constexpr (Grow) c = _mm256_mul_pd(c, inverses);
+    u.positions = _mm256_add_pd(u.positions, a);
+    // The new radius, a * factor as in lane 3 of a, from its own broadcast.
+    const __m256d r = Grow ? _mm256_mul_pd(_mm256_broadcast_sd(pr + 3), factor_v) : _mm256_broadcast_sd(pr + 3);
+    const __m256d q = _mm256_mul_pd(_mm256_mul_pd(minus_gbr, r), r);
+    _mm256_store_pd(pr, a);
+    _mm256_store_pd(pr + 4, b);
+    _mm256_store_pd(pr + 8, c);
+    _mm256_store_pd(fr, _mm256_mul_pd(b, _mm256_blend_pd(minus_gb, q, 0x8)));
+    _mm256_store_pd(fr + 4, _mm256_mul_pd(c, _mm256_blend_pd(q, zero, 0xC)));
+    // vx vx + vy vy + vz vz in lane 0, added in the arrays' order.
+    const __m256d sq = _mm256_mul_pd(b, b);
+    const __m128d low = _mm256_castpd256_pd128(sq);
+    const __m128d speed = _mm_add_pd(_mm_add_pd(low, _mm_unpackhi_pd(low, low)), _mm256_extractf128_pd(sq, 1));
+    u.largest = _mm256_max_pd(_mm256_castpd128_pd256(speed), u.largest);
+    u.smallest = _mm256_min_pd(r, u.smallest);
+  };
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) one(i, acc[0]), one(i + 1, acc[1]), one(i + 2, acc[2]), one(i + 3, acc[3]);
+  for (; i < end; ++i) one(i, acc[0]);
+  if (resync) {
+    for (std::size_t k = begin; k < end; ++k) {
+      double* pr = P + 12 * k;
+      const double r = pr[3], m = density * kSphere * r * r * r;
+      pr[10] = 1.0 / m;
+      pr[11] = 1.0 / (0.4 * m * r * r);
+    }
+  }
+  FirstHalf f{0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0};
+  for (const Sums& u : acc) {
+    alignas(32) double l[4], s[4], c4[4], x4[4];
+    _mm256_store_pd(l, u.largest), _mm256_store_pd(s, u.smallest), _mm256_store_pd(c4, u.check);
+    _mm256_store_pd(x4, u.positions);
+    f.max_speed_sq = std::max(f.max_speed_sq, l[0]);
+    f.min_radius = std::min(f.min_radius, s[0]);
+    f.owed_check += c4[0] + c4[1] + c4[2] + c4[3];
+    f.position_check += x4[0] + x4[1] + x4[2];
+  }
+  return f;
+}
+
+// finish_particles<false, true> on the rows.
+double rows_kick(double* __restrict P, const double* __restrict FR, std::size_t begin, std::size_t end, double half) {
+  const __m256d half_v = _mm256_set1_pd(half);
+  __m256d check = _mm256_setzero_pd();
+  for (std::size_t i = begin; i < end; ++i) {
+    double* pr = P + 12 * i;
+    const double* fr = FR + 8 * i;
+    __m256d b = _mm256_load_pd(pr + 4), c = _mm256_load_pd(pr + 8);
+    const __m256d im = _mm256_broadcast_sd(pr + 10), ii = _mm256_broadcast_sd(pr + 11);
+    b = _mm256_add_pd(b, _mm256_mul_pd(_mm256_mul_pd(_mm256_load_pd(fr), _mm256_blend_pd(im, ii, 0x8)), half_v));
+    c = _mm256_add_pd(c, _mm256_mul_pd(_mm256_mul_pd(_mm256_load_pd(fr + 4), ii), half_v));
+    _mm256_store_pd(pr + 4, b);
+    _mm256_store_pd(pr + 8, c);
+    check = _mm256_add_pd(check, _mm256_add_pd(b, c));
+  }
+  alignas(32) double c4[4];
+  _mm256_store_pd(c4, check);
+  return c4[0] + c4[1] + c4[2] + c4[3];
+}
+#endif
+
+// add_second_particle_sums and add_first_particle_sums into force rows, the same additions in
+// the same order. Kept apart rather than templated over the layout: a template with an accessor
+// lost __restrict and ran both layouts 0.85-1.0 times as fast (docs/benchmarks.md).
+void add_second_particle_rows(const std::int32_t* __restrict pj, const PairTerms c, const std::int32_t* __restrict list,
+                              std::size_t count, double* __restrict rows) {
+  for (std::size_t t = 0; t < count; ++t) {
+    const auto q = static_cast<std::size_t>(list[t]);
+    double* k = rows + 8 * static_cast<std::size_t>(pj[q]);
+    k[0] -= c.fx[q], k[1] -= c.fy[q], k[2] -= c.fz[q];
+    k[3] += c.tx[q], k[4] += c.ty[q], k[5] += c.tz[q];
+  }
+}
+void add_first_particle_rows(const std::int32_t* __restrict pi, const PairTerms c, const std::int32_t* __restrict list,
+                             std::size_t count, double* __restrict rows) {
+  std::size_t t = 0;
+  while (t < count) {
+    const auto i = pi[list[t]];
+    double sx = 0, sy = 0, sz = 0, ux = 0, uy = 0, uz = 0;
+    for (; t < count && pi[list[t]] == i; ++t) {
+      const auto q = static_cast<std::size_t>(list[t]);
+      sx += c.fx[q], sy += c.fy[q], sz += c.fz[q];
+      ux += c.tx[q], uy += c.ty[q], uz += c.tz[q];
+    }
+    double* k = rows + 8 * static_cast<std::size_t>(i);
+    k[0] += sx, k[1] += sy, k[2] += sz;
+    k[3] += ux, k[4] += uy, k[5] += uz;
+  }
+}
+
+
 // The ordered sum of the per-pair results of the pairs in `list` (pair order) into F and q: it
 // does not depend on how the pairs were computed. Pairs are sorted by (id_i, id_j), so a
 // particle's pairs as the second particle all come before its own run of pairs as the first.
@@ -473,6 +611,46 @@ kernels::ParticleView Simulation::kernel_view() const {
   return view;
 }
 
+bool Simulation::rows_apply() const {
+#if defined(__AVX2__)
+  return particle_rows_ && kernel_ != KernelKind::Reference && uses_packed_copy() && part_boundary() == pairs_.size();
+#else
+  return false;
+#endif
+}
+
+void Simulation::import_rows() {
+  Particles& p = particles_;
+  const std::size_t n = p.size();
+  packed_.resize(kernels::kPackedStride * n);
+  kernels::pack_particles(p.view(), n, packed_.data());
+  force_rows_.assign(8 * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    packed_[12 * i + 10] = p.inv_mass[i];
+    packed_[12 * i + 11] = p.inv_inertia[i];
+    double* f = force_rows_.data() + 8 * i;
+    f[0] = p.fx[i], f[1] = p.fy[i], f[2] = p.fz[i], f[3] = p.tx[i], f[4] = p.ty[i], f[5] = p.tz[i];
+  }
+  rows_current_ = true;
+  rows_grown_ = false;
+}
+
+void Simulation::export_rows() {
+  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
+  Particles& p = particles_;
+  const double density = config_.system.density;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double* r = packed_.data() + 12 * i;
+    p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2], p.radius[i] = r[3];
+    p.vx[i] = r[4], p.vy[i] = r[5], p.vz[i] = r[6], p.wx[i] = r[7], p.wy[i] = r[8], p.wz[i] = r[9];
+    p.inv_mass[i] = r[10], p.inv_inertia[i] = r[11];
+    if (rows_grown_) p.mass[i] = density * kSphere * r[3] * r[3] * r[3];
+    const double* f = force_rows_.data() + 8 * i;
+    p.fx[i] = f[0], p.fy[i] = f[1], p.fz[i] = f[2], p.tx[i] = f[3], p.ty[i] = f[4], p.tz[i] = f[5];
+  }
+  rows_current_ = false;
+}
+
 double Simulation::contact_part(double dt, int part, const kernels::ParticleView& particles) {
   Particles& p = particles_;
   const std::size_t m = pairs_.size(), boundary = part_boundary();
@@ -500,6 +678,11 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
   if (front_end < end)
     list = kernels::touching_in_key_order(list, count, static_cast<std::int32_t>(front_end), pairs_.key_rank().data(),
                                           touching_by_key_[static_cast<std::size_t>(part)].data());
+  if (rows_current_) {
+    add_second_particle_rows(pairs_.second().data(), second_particle_terms(results), list, count, force_rows_.data());
+    add_first_particle_rows(pairs_.first().data(), first_particle_terms(results), list, count, force_rows_.data());
+    return largest;
+  }
   const ForceSums sums = part == 0 ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
   add_second_particle_sums(pairs_.second().data(), second_particle_terms(results), list, count, sums);
   add_first_particle_sums(pairs_.first().data(), first_particle_terms(results), list, count, sums);
@@ -573,7 +756,10 @@ void Simulation::advance_phase() {
 }
 
 
-void Simulation::step() { take_step(false); }
+void Simulation::step() {
+  take_step(false);
+  if (rows_current_) export_rows();
+}
 
 void Simulation::advance(std::int64_t max_steps, double until, const std::atomic<int>* stop) {
   const std::int64_t end = steps_ + std::max<std::int64_t>(max_steps, 1);
@@ -587,14 +773,25 @@ void Simulation::advance(std::int64_t max_steps, double until, const std::atomic
     // A step that throws after its first half has applied the owed kick; one that throws
     // before it (prepare_parts failing to allocate) still owes it: the caller sees whole steps.
     if (kick_owed_) settle();
+    if (rows_current_) export_rows();
     throw;
   }
   settle();
+  if (rows_current_) export_rows();
 }
 
 void Simulation::settle() {
   if (!kick_owed_) return;
   kick_owed_ = false;
+#if defined(__AVX2__)
+  if (rows_current_) {
+    if (!std::isfinite(rows_kick(packed_.data(), force_rows_.data(), 0, particles_.size(), owed_half_))) {
+      export_rows();
+      throw_non_finite();
+    }
+    return;
+  }
+#endif
   const Kinematics k(particles_);
   if (!std::isfinite(finish_particles<false, true>(k, ForceSums{}, 0, particles_.size(), owed_half_))) throw_non_finite();
 }
@@ -632,6 +829,7 @@ void Simulation::take_step(bool defer_kick) {
   const bool last = dt >= left;
   if (last) dt = left;
   dt_ = dt;
+  if (last && rows_current_) export_rows();  // the last growth factor is taken from the radii
   // The previous step's second half kick, if owed, is fused into this step's first half; the
   // last step of a phase applies its own, so that the phase ends between whole steps.
   const bool owed = kick_owed_;
@@ -654,6 +852,15 @@ void Simulation::take_step(bool defer_kick) {
   }
   const bool resync = grow && steps_ % kResyncInterval == 0;
   prepare_parts();
+  {
+    const bool rows = rows_apply();
+    if (rows && !rows_current_) import_rows();
+    if (!rows && rows_current_) export_rows();
+  }
+  if (rows_current_) {
+    ++row_steps_;
+    if (grow) rows_grown_ = true;
+  }
   kick_owed_ = false;  // from here on the first half applies it
   const bool pack = uses_packed_copy();
   // Threads take whole parts of the pairs (part_boundary): each computes its part and sums it
@@ -671,6 +878,9 @@ void Simulation::take_step(bool defer_kick) {
   // The end of the step for particles [begin, end): the second part's sums added first if
   // any, then the second half kick, unless it is deferred.
   auto second_half = [&](std::size_t begin, std::size_t end) {
+#if defined(__AVX2__)
+    if (rows_current_) return defer ? 0.0 : rows_kick(packed_.data(), force_rows_.data(), begin, end, half);
+#endif
     const Kinematics k(p);
     const bool sums = part_boundary() < pairs_.size();
     if (defer) return sums ? finish_particles<true, false>(k, scratch_sums(part_sums_, n), begin, end, half) : 0.0;
@@ -692,6 +902,23 @@ void Simulation::take_step(bool defer_kick) {
     FirstHalf mine{0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0};
     for (std::size_t c = begin; c < end; c += kKickChunk) {
       const std::size_t e = std::min(end, c + kKickChunk);
+#if defined(__AVX2__)
+      if (rows_current_) {
+        const double rho = config_.system.density;
+        double* P = packed_.data();
+        double* FR = force_rows_.data();
+        const FirstHalf f =
+            grow ? (owed ? rows_first_half<true, true>(P, FR, c, e, owed_half, half, dt, factor, rho, gb, gbr, resync)
+                         : rows_first_half<true, false>(P, FR, c, e, owed_half, half, dt, factor, rho, gb, gbr, resync))
+                 : (owed ? rows_first_half<false, true>(P, FR, c, e, owed_half, half, dt, factor, rho, gb, gbr, false)
+                         : rows_first_half<false, false>(P, FR, c, e, owed_half, half, dt, factor, rho, gb, gbr, false));
+        mine.max_speed_sq = std::max(mine.max_speed_sq, f.max_speed_sq);
+        mine.min_radius = std::min(mine.min_radius, f.min_radius);
+        mine.owed_check += f.owed_check;
+        mine.position_check += f.position_check;
+        continue;
+      }
+#endif
       const FirstHalf f = first_half(before, c, e);
       mine.max_speed_sq = std::max(mine.max_speed_sq, f.max_speed_sq);
       mine.min_radius = std::min(mine.min_radius, f.min_radius);
@@ -724,10 +951,12 @@ void Simulation::take_step(bool defer_kick) {
 #pragma omp single
       {
         try {
+          if (rows_current_) export_rows();
           neighbors_.note_step(my_travel, factor);
           rebuild_pairs(false);
           prepare_parts();
-          if (uses_packed_copy()) kernels::pack_particles(p.view(), n, packed_.data());
+          if (rows_apply()) import_rows();
+          else if (uses_packed_copy()) kernels::pack_particles(p.view(), n, packed_.data());
         } catch (...) {
           failure = std::current_exception();
         }
@@ -746,6 +975,9 @@ void Simulation::take_step(bool defer_kick) {
   } else {
     body(0, 1);
   }
+  if (rows_current_ && (!std::isfinite(owed_check) || !std::isfinite(position_check) || failure ||
+                        !within_limit(largest_of, config_.safety.max_overlap * smallest)))
+    export_rows();
   if (!std::isfinite(owed_check)) throw_non_finite();
   if (!std::isfinite(position_check)) throw_non_finite(steps_ + 1, time_ + dt);
   if (failure) std::rethrow_exception(failure);
@@ -767,6 +999,7 @@ void Simulation::take_step(bool defer_kick) {
   time_ += dt;
   ++steps_;
   if (defer) kick_owed_ = true, owed_half_ = half;  // its check comes with the next first half
+  if (!std::isfinite(check) && rows_current_) export_rows();
   if (!std::isfinite(check)) throw_non_finite();
   if (last) advance_phase();
 }

@@ -37,11 +37,21 @@ struct Traits<double> {
   static constexpr std::size_t width = 1;
   static double load(const double* p) { return *p; }
   static void store(double* p, double v) { *p = v; }
-  static Positions<double> positions(const ParticleView& p, const std::int32_t* index, const std::int32_t*) {
+  static Positions<double> positions(const ParticleView& p, const std::int32_t* index, const std::int32_t* rows) {
+    // The packed rows when given, as the batches read them: an engine that keeps its particles
+    // in the rows (Simulation::set_particle_rows) does not keep the arrays up to date meanwhile.
+    if (p.packed) {
+      const double* r = p.packed + *rows;
+      return {r[0], r[1], r[2], r[3]};
+    }
     const auto k = static_cast<std::size_t>(*index);
     return {p.x[k], p.y[k], p.z[k], p.radius[k]};
   }
-  static BodyLanes<double> body(const ParticleView& p, const std::int32_t* index, const std::int32_t*, double radius) {
+  static BodyLanes<double> body(const ParticleView& p, const std::int32_t* index, const std::int32_t* rows, double radius) {
+    if (p.packed) {
+      const double* r = p.packed + *rows;
+      return {{r[4], r[5], r[6]}, {r[7], r[8], r[9]}, radius};
+    }
     const auto k = static_cast<std::size_t>(*index);
     return {{p.vx[k], p.vy[k], p.vz[k]}, {p.wx[k], p.wy[k], p.wz[k]}, radius};
   }

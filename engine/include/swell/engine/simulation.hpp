@@ -67,6 +67,14 @@ class Simulation {
   // (PairList::arrange; the default, where fewer than 95% of the candidates touch) or keep the
   // key order. No result depends on it.
   void set_contacts_first(bool on) { contacts_first_ = on; }
+  // For tests and benchmarks: whether steps keep the particles in the kernel's packed rows
+  // (packed.hpp) instead of in the arrays, so that a step does not copy them from the arrays
+  // into the rows and sums the forces into one cache line a particle. It applies where the
+  // kernel reads the rows (from n/4 candidate pairs, the SIMD kernels), on one part of the pairs,
+  // in builds for AVX2 or better; it is on by default. The arithmetic is the same operation for
+  // operation: no result depends on it. row_steps() counts the steps it applied to.
+  void set_particle_rows(bool on) { particle_rows_ = on; }
+  std::int64_t row_steps() const { return row_steps_; }
   static constexpr std::size_t kSplitPairs = 50000;
   int threads() const { return threads_; }
 
@@ -205,6 +213,17 @@ class Simulation {
   std::vector<std::int32_t> old_by_key_;  // and of their slots in key order
   std::vector<std::uint8_t> front_;      // rebuild_pairs(): which new pairs touched in the last step
   aligned_vector<double> packed_;  // the kernel's packed copy of the particles, refilled every step
+  // The particles in rows (set_particle_rows): packed_ with the inverse mass and inertia in its
+  // free lanes 10 and 11, and force_rows_, [fx fy fz tx][ty tz 0 0] per particle. While
+  // rows_current_ they are the particles' newest copy and particles_' x, v, w, radius, mass,
+  // inverses, F and q are not; every public call returns with the arrays current again.
+  aligned_vector<double> force_rows_;
+  bool particle_rows_ = true, rows_current_ = false;
+  bool rows_grown_ = false;  // a growth step since import_rows(): export_rows() sets the masses
+  std::int64_t row_steps_ = 0;
+  bool rows_apply() const;  // whether this step keeps the particles in rows
+  void import_rows();
+  void export_rows();
   std::array<std::vector<std::int32_t>, kParts> touching_;  // each part's pairs in contact, in storage order
   std::array<std::vector<std::int32_t>, kParts> touching_by_key_;  // the same in key order, when they differ
   aligned_vector<double> part_sums_;  // the second part's F and q sums: fx, fy, fz, tx, ty, tz, n each

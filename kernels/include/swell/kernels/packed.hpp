@@ -4,7 +4,9 @@
 // one aligned 256-bit load per group and transposes them in registers, instead of one hardware
 // gather per field: on the development machine (AMD Zen 5) 20 gathers cost about twice as much
 // as the loads and transposes (docs/benchmarks.md). Values are copied, not computed, so
-// results are bitwise those of the plain arrays.
+// results are bitwise those of the plain arrays. The kernel loads lanes 10 and 11 of a row but
+// never uses them: the engine keeps the inverse mass and inertia there while the rows are its
+// particles' newest copy (Simulation::set_particle_rows).
 #include <cstddef>
 
 #include "swell/kernels/arrays.hpp"

@@ -38,7 +38,7 @@ void Particles::set_radius(std::size_t k, double r, double density) {
   radius[k] = r;
   mass[k] = density * 4.0 / 3.0 * kPi * r * r * r;
   inv_mass[k] = 1.0 / mass[k];
-  inv_inertia[k] = 1.0 / (0.4 * mass[k] * r * r);
+  inv_inertia[k] = inverse_inertia(mass[k], r);
 }
 
 std::vector<std::size_t> Particles::index_by_id() const {
@@ -66,7 +66,7 @@ void Particles::resync_inverses() { resync_inverses(0, size()); }
 void Particles::resync_inverses(std::size_t begin, std::size_t end) {
   for (std::size_t k = begin; k < end; ++k) {
     inv_mass[k] = 1.0 / mass[k];
-    inv_inertia[k] = 1.0 / (0.4 * mass[k] * radius[k] * radius[k]);
+    inv_inertia[k] = inverse_inertia(mass[k], radius[k]);
   }
 }
 

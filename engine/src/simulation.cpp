@@ -277,6 +277,13 @@ inline void background_damping(const Kinematics& k, std::size_t i, double vx, do
 // values never drift from 1/m by more than the rounding of a few hundred products.
 // With Owed, the previous step's second half kick (half time step `owed`, the same forces and
 // inverses) comes first, rounded as finish_particles rounds it: the two kicks in one pass.
+// The mass a growth step gives a particle of the new radius r. The arrays' first half and the
+// rows' (through export_rows) both take it from here, so that the two give the same bits.
+double grown_mass(double density, double r) {
+  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
+  return density * kSphere * r * r * r;
+}
+
 struct FirstHalf {
   double max_speed_sq = 0.0;  // for the pair-list test
   double min_radius = 0.0;    // for the overlap check
@@ -286,7 +293,6 @@ struct FirstHalf {
 template <bool Grow, bool Owed>
 FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, double owed, double half, double dt,
                           double factor, double density, double gamma_b, double gamma_br) {
-  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
   double max_speed_sq = 0.0, min_radius = std::numeric_limits<double>::infinity(), check = 0.0;
@@ -318,7 +324,7 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
     if constexpr (Grow) {
       r = r * factor;
       k.radius[i] = r;
-      k.mass[i] = density * kSphere * r * r * r;
+      k.mass[i] = grown_mass(density, r);
       k.inv_mass[i] *= inv3;
       k.inv_inertia[i] *= inv5;
     }
@@ -379,9 +385,7 @@ PairTerms second_particle_terms(const kernels::PairResultView& r) { return {r.fx
 // does. The checks' sums add in another order, which only their finiteness is read for.
 template <bool Grow, bool Owed>
 FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
-                          double half, double dt, double factor, double density, double gamma_b, double gamma_br,
-                          bool resync) {
-  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
+                          double half, double dt, double factor, double gamma_b, double gamma_br) {
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
   const __m256d owed_v = _mm256_set1_pd(owed), half_v = _mm256_set1_pd(half), factor_v = _mm256_set1_pd(factor);
@@ -430,14 +434,6 @@ FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size
   std::size_t i = begin;
   for (; i + 4 <= end; i += 4) one(i, acc[0]), one(i + 1, acc[1]), one(i + 2, acc[2]), one(i + 3, acc[3]);
   for (; i < end; ++i) one(i, acc[0]);
-  if (resync) {
-    for (std::size_t k = begin; k < end; ++k) {
-      double* pr = P + 12 * k;
-      const double r = pr[3], m = density * kSphere * r * r * r;
-      pr[10] = 1.0 / m;
-      pr[11] = 1.0 / (0.4 * m * r * r);
-    }
-  }
   FirstHalf f{0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0};
   for (const Sums& u : acc) {
     alignas(32) double l[4], s[4], c4[4], x4[4];
@@ -449,6 +445,17 @@ FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size
     f.position_check += x4[0] + x4[1] + x4[2];
   }
   return f;
+}
+
+// Particles::resync_inverses on the rows, right after a growth step's first half: the masses
+// are those that step gives (grown_mass), as the arrays' resync reads them.
+void rows_resync_inverses(double* __restrict P, std::size_t begin, std::size_t end, double density) {
+  for (std::size_t k = begin; k < end; ++k) {
+    double* row = P + 12 * k;
+    const double m = grown_mass(density, row[3]);
+    row[10] = 1.0 / m;
+    row[11] = Particles::inverse_inertia(m, row[3]);
+  }
 }
 
 // finish_particles<false, true> on the rows.
@@ -636,7 +643,6 @@ void Simulation::import_rows() {
 }
 
 void Simulation::export_rows() {
-  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
   Particles& p = particles_;
   const double density = config_.system.density;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -644,7 +650,7 @@ void Simulation::export_rows() {
     p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2], p.radius[i] = r[3];
     p.vx[i] = r[4], p.vy[i] = r[5], p.vz[i] = r[6], p.wx[i] = r[7], p.wy[i] = r[8], p.wz[i] = r[9];
     p.inv_mass[i] = r[10], p.inv_inertia[i] = r[11];
-    if (rows_grown_) p.mass[i] = density * kSphere * r[3] * r[3] * r[3];
+    if (rows_grown_) p.mass[i] = grown_mass(density, r[3]);
     const double* f = force_rows_.data() + 8 * i;
     p.fx[i] = f[0], p.fy[i] = f[1], p.fz[i] = f[2], p.tx[i] = f[3], p.ty[i] = f[4], p.tz[i] = f[5];
   }
@@ -887,13 +893,32 @@ void Simulation::take_step(bool defer_kick) {
     return sums ? finish_particles<true, true>(k, scratch_sums(part_sums_, n), begin, end, half)
                 : finish_particles<false, true>(k, ForceSums{}, begin, end, half);
   };
+  // The first half of particles [c, e), then their inverses resynchronised if due: on the rows
+  // while they are current, else on the arrays, which are then packed for the kernel if it
+  // reads them packed.
   auto first_half = [&](const Kinematics& k, std::size_t c, std::size_t e) {
     const double rho = config_.system.density;
-    if (grow)
-      return owed ? kick_drift_grow<true, true>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr)
-                  : kick_drift_grow<true, false>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr);
-    return owed ? kick_drift_grow<false, true>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr)
-                : kick_drift_grow<false, false>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr);
+#if defined(__AVX2__)
+    if (rows_current_) {
+      double* P = packed_.data();
+      double* FR = force_rows_.data();
+      const FirstHalf f =
+          grow ? (owed ? rows_first_half<true, true>(P, FR, c, e, owed_half, half, dt, factor, gb, gbr)
+                       : rows_first_half<true, false>(P, FR, c, e, owed_half, half, dt, factor, gb, gbr))
+               : (owed ? rows_first_half<false, true>(P, FR, c, e, owed_half, half, dt, factor, gb, gbr)
+                       : rows_first_half<false, false>(P, FR, c, e, owed_half, half, dt, factor, gb, gbr));
+      if (resync) rows_resync_inverses(P, c, e, rho);
+      return f;
+    }
+#endif
+    const FirstHalf f =
+        grow ? (owed ? kick_drift_grow<true, true>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr)
+                     : kick_drift_grow<true, false>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr))
+             : (owed ? kick_drift_grow<false, true>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr)
+                     : kick_drift_grow<false, false>(k, c, e, owed_half, half, dt, factor, rho, gb, gbr));
+    if (resync) p.resync_inverses(c, e);
+    if (pack) kernels::pack_particles(p.view(), c, e, packed_.data());
+    return f;
   };
   auto body = [&](int t, int count) {
     const auto [begin, end] = share(n, t, count);
@@ -901,31 +926,11 @@ void Simulation::take_step(bool defer_kick) {
     // In chunks that fit L1 together, so that the packing reads what the kick just wrote.
     FirstHalf mine{0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0};
     for (std::size_t c = begin; c < end; c += kKickChunk) {
-      const std::size_t e = std::min(end, c + kKickChunk);
-#if defined(__AVX2__)
-      if (rows_current_) {
-        const double rho = config_.system.density;
-        double* P = packed_.data();
-        double* FR = force_rows_.data();
-        const FirstHalf f =
-            grow ? (owed ? rows_first_half<true, true>(P, FR, c, e, owed_half, half, dt, factor, rho, gb, gbr, resync)
-                         : rows_first_half<true, false>(P, FR, c, e, owed_half, half, dt, factor, rho, gb, gbr, resync))
-                 : (owed ? rows_first_half<false, true>(P, FR, c, e, owed_half, half, dt, factor, rho, gb, gbr, false)
-                         : rows_first_half<false, false>(P, FR, c, e, owed_half, half, dt, factor, rho, gb, gbr, false));
-        mine.max_speed_sq = std::max(mine.max_speed_sq, f.max_speed_sq);
-        mine.min_radius = std::min(mine.min_radius, f.min_radius);
-        mine.owed_check += f.owed_check;
-        mine.position_check += f.position_check;
-        continue;
-      }
-#endif
-      const FirstHalf f = first_half(before, c, e);
+      const FirstHalf f = first_half(before, c, std::min(end, c + kKickChunk));
       mine.max_speed_sq = std::max(mine.max_speed_sq, f.max_speed_sq);
       mine.min_radius = std::min(mine.min_radius, f.min_radius);
       mine.owed_check += f.owed_check;
       mine.position_check += f.position_check;
-      if (resync) p.resync_inverses(c, e);
-      if (pack) kernels::pack_particles(p.view(), c, e, packed_.data());
     }
     first_of[t] = mine;
 #pragma omp barrier

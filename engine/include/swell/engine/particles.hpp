@@ -48,6 +48,8 @@ struct Particles {
   // scales them by the growth factor instead).
   void resync_inverses();
   void resync_inverses(std::size_t begin, std::size_t end);  // particles [begin, end) only
+  // 1 / I of a solid sphere of mass m and radius r (I = 0.4 m r^2), as every copy computes it.
+  static double inverse_inertia(double m, double r) { return 1.0 / (0.4 * m * r * r); }
 };
 
 }  // namespace swell

@@ -243,35 +243,7 @@ TEST(Growth, EveryParticleKeepsItsVelocityThroughGrowth) {
 // ---------------------------------------------------------------------------------------------
 // Determinism.
 
-void expect_same_sample(const swell::Sample& a, const swell::Sample& b) {
-  EXPECT_EQ(a.time, b.time);
-  EXPECT_EQ(a.step, b.step);
-  EXPECT_EQ(a.phase, b.phase);
-  EXPECT_EQ(a.radius, b.radius);
-  EXPECT_EQ(a.volume_fraction, b.volume_fraction);
-  EXPECT_EQ(a.void_ratio, b.void_ratio);
-  EXPECT_EQ(a.stress, b.stress);
-  EXPECT_EQ(a.stress_static, b.stress_static);
-  EXPECT_EQ(a.stress_kinetic, b.stress_kinetic);
-  EXPECT_EQ(a.pressure, b.pressure);
-  EXPECT_EQ(a.pressure_static, b.pressure_static);
-  EXPECT_EQ(a.pressure_kinetic, b.pressure_kinetic);
-  EXPECT_EQ(a.pressure_dimensionless, b.pressure_dimensionless);
-  EXPECT_EQ(a.contacts, b.contacts);
-  EXPECT_EQ(a.coordination, b.coordination);
-  EXPECT_EQ(a.coordination_nonrattler, b.coordination_nonrattler);
-  EXPECT_EQ(a.nonrattlers, b.nonrattlers);
-  EXPECT_EQ(a.kinetic_energy, b.kinetic_energy);
-  EXPECT_EQ(a.rotational_energy, b.rotational_energy);
-  EXPECT_EQ(a.overlap_mean, b.overlap_mean);
-  EXPECT_EQ(a.overlap_max, b.overlap_max);
-  EXPECT_EQ(a.fraction_sliding, b.fraction_sliding);
-  EXPECT_EQ(a.fraction_rolling_limit, b.fraction_rolling_limit);
-  EXPECT_EQ(a.fraction_torsion_limit, b.fraction_torsion_limit);
-  EXPECT_EQ(a.fraction_adhesive, b.fraction_adhesive);
-  EXPECT_EQ(a.displacement_rms, b.displacement_rms);
-  EXPECT_EQ(a.dt, b.dt);
-}
+using swell_test::expect_same_sample;
 
 TEST(Determinism, SameConfigGivesBitwiseIdenticalSamples) {
   const swell::Config config = config_with(small_system(), {"growth.target_volume_fraction=0.6", "disorder.speed=0.3"});

@@ -14,6 +14,7 @@ using swell::Config;
 using swell::Particles;
 using swell::Simulation;
 using swell_test::expect_bitwise_same;
+using swell_test::expect_same_sample;
 
 // N = 216 from the gas to nu = 0.62 in about 50,000 steps: the pair lists cross n/4 candidates
 // (where the rows begin), are rebuilt and re-ordered many times, and the inverse masses are
@@ -30,14 +31,6 @@ void expect_same_masses(const Particles& a, const Particles& b) {
     ASSERT_EQ(std::memcmp(&a.mass[k], &b.mass[k], sizeof(double)), 0) << "particle " << k;
 }
 
-void expect_same_samples(const Simulation& a, const Simulation& b) {
-  const swell::Sample s = a.sample(), t = b.sample();
-  EXPECT_EQ(s.pressure_static, t.pressure_static);
-  EXPECT_EQ(s.pressure_kinetic, t.pressure_kinetic);
-  EXPECT_EQ(s.kinetic_energy, t.kinetic_energy);
-  EXPECT_EQ(s.rotational_energy, t.rotational_energy);
-  EXPECT_EQ(s.contacts, t.contacts);
-}
 
 TEST(ParticleRows, GrowthRunIsBitwiseTheSameInRowsAndInArrays) {
   const Config c = growth();
@@ -60,7 +53,7 @@ TEST(ParticleRows, GrowthRunIsBitwiseTheSameInRowsAndInArrays) {
   EXPECT_GT(rows.row_steps(), rows.step_count() / 2);
   EXPECT_LT(rows.row_steps(), rows.step_count()) << "the dilute start has fewer than n/4 candidates";
   ASSERT_GT(rows.sample().coordination, 4.0);
-  expect_same_samples(rows, arrays);
+  expect_same_sample(rows.sample(), arrays.sample());
   const swell::SimulationState a = rows.export_state(), b = arrays.export_state();
   EXPECT_EQ(a.pairs.keys, b.pairs.keys);
   for (auto field : {&swell::ContactTable::max_overlap, &swell::ContactTable::slide_x, &swell::ContactTable::roll_y,

@@ -13,10 +13,7 @@
 #include <string>
 #include <utility>
 
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
-
+#include "particle_rows.hpp"
 #include "swell/engine/random.hpp"
 #include "swell/engine/stability.hpp"
 #include "swell/kernels/contact_loop.hpp"
@@ -220,6 +217,14 @@ bool Simulation::damping_on() const {
 }
 
 namespace {
+using particle_rows::FirstHalf;
+using particle_rows::grown_mass;
+#if defined(__AVX2__)
+using particle_rows::rows_first_half;
+using particle_rows::rows_kick;
+using particle_rows::rows_resync_inverses;
+#endif
+
 // Where a part of the pairs adds its forces and torques: F and q themselves, or a scratch set.
 struct ForceSums {
   double* __restrict fx;
@@ -277,19 +282,6 @@ inline void background_damping(const Kinematics& k, std::size_t i, double vx, do
 // values never drift from 1/m by more than the rounding of a few hundred products.
 // With Owed, the previous step's second half kick (half time step `owed`, the same forces and
 // inverses) comes first, rounded as finish_particles rounds it: the two kicks in one pass.
-// The mass a growth step gives a particle of the new radius r. The arrays' first half and the
-// rows' (through export_rows) both take it from here, so that the two give the same bits.
-double grown_mass(double density, double r) {
-  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
-  return density * kSphere * r * r * r;
-}
-
-struct FirstHalf {
-  double max_speed_sq = 0.0;  // for the pair-list test
-  double min_radius = 0.0;    // for the overlap check
-  double owed_check = 0.0;    // finite iff every full-step velocity of the owed kick is
-  double position_check = 0.0;  // finite iff every new position is
-};
 template <bool Grow, bool Owed>
 FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, double owed, double half, double dt,
                           double factor, double density, double gamma_b, double gamma_br) {
@@ -373,111 +365,6 @@ struct PairTerms {
 };
 PairTerms first_particle_terms(const kernels::PairResultView& r) { return {r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz}; }
 PairTerms second_particle_terms(const kernels::PairResultView& r) { return {r.fx, r.fy, r.fz, r.tjx, r.tjy, r.tjz}; }
-
-#if defined(__AVX2__)
-// kick_drift_grow on the particles in rows ([x y z a][vx vy vz wx][wy wz im ii], the forces in
-// [fx fy fz tx][ty tz 0 0]), operation for operation, one particle's row per 256-bit vector:
-// the same bits without the copy into the kernel's rows that the arrays need every step
-// (docs/benchmarks.md, "Nineteenth session"). Lane by lane: x * 1 + v dt = x + v dt, and the
-// radius lane takes a * factor + wx * 0 = a * factor; the inverse mass and inertia, broadcast
-// from their lanes, scale the forces and torques; the zero lanes of a force row stay zero. The
-// masses are not kept: export_rows() computes them from the radii as this loop's arrays twin
-// does. The checks' sums add in another order, which only their finiteness is read for.
-template <bool Grow, bool Owed>
-FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
-                          double half, double dt, double factor, double gamma_b, double gamma_br) {
-  const double f2 = factor * factor;
-  const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
-  const __m256d owed_v = _mm256_set1_pd(owed), half_v = _mm256_set1_pd(half), factor_v = _mm256_set1_pd(factor);
-  const __m256d keep_grow = _mm256_setr_pd(1.0, 1.0, 1.0, Grow ? factor : 1.0);
-  const __m256d drift = _mm256_setr_pd(dt, dt, dt, 0.0);
-  const __m256d inverses = _mm256_setr_pd(1.0, 1.0, inv3, inv5);
-  const __m256d minus_gb = _mm256_set1_pd(-gamma_b), minus_gbr = _mm256_set1_pd(-gamma_br), zero = _mm256_setzero_pd();
-  // Four sets of accumulators, so that their chains of dependent adds do not bound the loop.
-  struct Sums {
-    __m256d largest, smallest, check, positions;
-  };
-  Sums acc[4];
-  for (Sums& u : acc) u = {zero, _mm256_set1_pd(std::numeric_limits<double>::infinity()), zero, zero};
-  auto one = [&](std::size_t i, Sums& u) __attribute__((always_inline)) {
-    double* pr = P + 12 * i;
-    double* fr = FR + 8 * i;
-    __m256d a = _mm256_load_pd(pr), b = _mm256_load_pd(pr + 4), c = _mm256_load_pd(pr + 8);
-    const __m256d im = _mm256_broadcast_sd(pr + 10), ii = _mm256_broadcast_sd(pr + 11);
-    const __m256d tb = _mm256_mul_pd(_mm256_load_pd(fr), _mm256_blend_pd(im, ii, 0x8));
-    const __m256d tc = _mm256_mul_pd(_mm256_load_pd(fr + 4), ii);
-    if constexpr (Owed) {
-      b = _mm256_add_pd(b, _mm256_mul_pd(tb, owed_v));
-      c = _mm256_add_pd(c, _mm256_mul_pd(tc, owed_v));
-      u.check = _mm256_add_pd(u.check, _mm256_add_pd(b, c));
-    }
-    b = _mm256_add_pd(b, _mm256_mul_pd(tb, half_v));
-    c = _mm256_add_pd(c, _mm256_mul_pd(tc, half_v));
-    a = _mm256_add_pd(_mm256_mul_pd(a, keep_grow), _mm256_mul_pd(b, drift));
-    if constexpr (Grow) c = _mm256_mul_pd(c, inverses);
-    u.positions = _mm256_add_pd(u.positions, a);
-    // The new radius, a * factor as in lane 3 of a, from its own broadcast.
-    const __m256d r = Grow ? _mm256_mul_pd(_mm256_broadcast_sd(pr + 3), factor_v) : _mm256_broadcast_sd(pr + 3);
-    const __m256d q = _mm256_mul_pd(_mm256_mul_pd(minus_gbr, r), r);
-    _mm256_store_pd(pr, a);
-    _mm256_store_pd(pr + 4, b);
-    _mm256_store_pd(pr + 8, c);
-    _mm256_store_pd(fr, _mm256_mul_pd(b, _mm256_blend_pd(minus_gb, q, 0x8)));
-    _mm256_store_pd(fr + 4, _mm256_mul_pd(c, _mm256_blend_pd(q, zero, 0xC)));
-    // vx vx + vy vy + vz vz in lane 0, added in the arrays' order.
-    const __m256d sq = _mm256_mul_pd(b, b);
-    const __m128d low = _mm256_castpd256_pd128(sq);
-    const __m128d speed = _mm_add_pd(_mm_add_pd(low, _mm_unpackhi_pd(low, low)), _mm256_extractf128_pd(sq, 1));
-    u.largest = _mm256_max_pd(_mm256_castpd128_pd256(speed), u.largest);
-    u.smallest = _mm256_min_pd(r, u.smallest);
-  };
-  std::size_t i = begin;
-  for (; i + 4 <= end; i += 4) one(i, acc[0]), one(i + 1, acc[1]), one(i + 2, acc[2]), one(i + 3, acc[3]);
-  for (; i < end; ++i) one(i, acc[0]);
-  FirstHalf f{0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0};
-  for (const Sums& u : acc) {
-    alignas(32) double l[4], s[4], c4[4], x4[4];
-    _mm256_store_pd(l, u.largest), _mm256_store_pd(s, u.smallest), _mm256_store_pd(c4, u.check);
-    _mm256_store_pd(x4, u.positions);
-    f.max_speed_sq = std::max(f.max_speed_sq, l[0]);
-    f.min_radius = std::min(f.min_radius, s[0]);
-    f.owed_check += c4[0] + c4[1] + c4[2] + c4[3];
-    f.position_check += x4[0] + x4[1] + x4[2];
-  }
-  return f;
-}
-
-// Particles::resync_inverses on the rows, right after a growth step's first half: the masses
-// are those that step gives (grown_mass), as the arrays' resync reads them.
-void rows_resync_inverses(double* __restrict P, std::size_t begin, std::size_t end, double density) {
-  for (std::size_t k = begin; k < end; ++k) {
-    double* row = P + 12 * k;
-    const double m = grown_mass(density, row[3]);
-    row[10] = 1.0 / m;
-    row[11] = Particles::inverse_inertia(m, row[3]);
-  }
-}
-
-// finish_particles<false, true> on the rows.
-double rows_kick(double* __restrict P, const double* __restrict FR, std::size_t begin, std::size_t end, double half) {
-  const __m256d half_v = _mm256_set1_pd(half);
-  __m256d check = _mm256_setzero_pd();
-  for (std::size_t i = begin; i < end; ++i) {
-    double* pr = P + 12 * i;
-    const double* fr = FR + 8 * i;
-    __m256d b = _mm256_load_pd(pr + 4), c = _mm256_load_pd(pr + 8);
-    const __m256d im = _mm256_broadcast_sd(pr + 10), ii = _mm256_broadcast_sd(pr + 11);
-    b = _mm256_add_pd(b, _mm256_mul_pd(_mm256_mul_pd(_mm256_load_pd(fr), _mm256_blend_pd(im, ii, 0x8)), half_v));
-    c = _mm256_add_pd(c, _mm256_mul_pd(_mm256_mul_pd(_mm256_load_pd(fr + 4), ii), half_v));
-    _mm256_store_pd(pr + 4, b);
-    _mm256_store_pd(pr + 8, c);
-    check = _mm256_add_pd(check, _mm256_add_pd(b, c));
-  }
-  alignas(32) double c4[4];
-  _mm256_store_pd(c4, check);
-  return c4[0] + c4[1] + c4[2] + c4[3];
-}
-#endif
 
 // add_second_particle_sums and add_first_particle_sums into force rows, the same additions in
 // the same order. Kept apart rather than templated over the layout: a template with an accessor

@@ -1,0 +1,143 @@
+#pragma once
+// The particle update of a step on particles kept in the kernel's packed rows (Simulation's
+// rows, set_particle_rows): the first half step, the inverses' resync and the second half kick,
+// each the same arithmetic as its twin on the arrays in simulation.cpp, so that both give the
+// same bits. Internal to the engine; bench/first_half_rows.cpp times it.
+#include <algorithm>
+#include <cstddef>
+#include <cstring>
+#include <limits>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
+#include "swell/engine/particles.hpp"
+
+namespace swell::particle_rows {
+
+// The mass a growth step gives a particle of the new radius r. The arrays' first half and the
+// rows' (through export_rows) both take it from here, so that the two give the same bits.
+inline double grown_mass(double density, double r) {
+  constexpr double kSphere = 4.0 / 3.0 * 3.14159265358979323846;
+  return density * kSphere * r * r * r;
+}
+
+struct FirstHalf {
+  double max_speed_sq = 0.0;  // for the pair-list test
+  double min_radius = 0.0;    // for the overlap check
+  double owed_check = 0.0;    // finite iff every full-step velocity of the owed kick is
+  double position_check = 0.0;  // finite iff every new position is
+};
+#if defined(__AVX2__)
+// kick_drift_grow on the particles in rows ([x y z a][vx vy vz wx][wy wz im ii], the forces in
+// [fx fy fz tx][ty tz 0 0]), operation for operation: the same bits without the copy into the
+// kernel's rows that the arrays need every step (docs/benchmarks.md, "Nineteenth session").
+// Two particles at a time: their [wy wz] and [im ii] halves and their [ty tz] torques are paired
+// into full 256-bit vectors, so that no multiplication runs on the rows' idle lanes (15 a
+// particle on one row per vector, 10 here: "Twentieth session"). Lane by lane: x + v dt in lanes
+// 0-2 of the new [x y z a], the new radius a * factor in lane 3; the inverse mass and inertia,
+// broadcast from their lanes, scale the forces and torques; lanes 6 and 7 of a force row are
+// never written and stay zero. The masses are not kept: export_rows() computes them from the
+// radii as this loop's arrays twin does. The checks' sums add in another order (an odd last
+// particle, paired with a copy of itself, twice), which only their finiteness is read for.
+template <bool Grow, bool Owed>
+FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
+                          double half, double dt, double factor, double gamma_b, double gamma_br) {
+  const double f2 = factor * factor;
+  const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
+  const __m256d owed_v = _mm256_set1_pd(owed), half_v = _mm256_set1_pd(half), factor_v = _mm256_set1_pd(factor);
+  const __m256d drift = _mm256_setr_pd(dt, dt, dt, 0.0);
+  const __m256d inverses = _mm256_setr_pd(inv3, inv5, inv3, inv5);
+  const __m256d minus_gb = _mm256_set1_pd(-gamma_b), minus_gbr = _mm256_set1_pd(-gamma_br), zero = _mm256_setzero_pd();
+  __m256d largest = zero, smallest = _mm256_set1_pd(std::numeric_limits<double>::infinity()), check = zero;
+  __m256d positions = zero;
+  auto two = [&](double* p1, double* q1, double* p2, double* q2) __attribute__((always_inline)) {
+    __m256d a1 = _mm256_load_pd(p1), b1 = _mm256_load_pd(p1 + 4);
+    __m256d a2 = _mm256_load_pd(p2), b2 = _mm256_load_pd(p2 + 4);
+    const __m256d c1 = _mm256_load_pd(p1 + 8), c2 = _mm256_load_pd(p2 + 8);
+    const __m256d ii1 = _mm256_broadcast_sd(p1 + 11), ii2 = _mm256_broadcast_sd(p2 + 11);
+    const __m256d tb1 = _mm256_mul_pd(_mm256_load_pd(q1), _mm256_blend_pd(_mm256_broadcast_sd(p1 + 10), ii1, 0x8));
+    const __m256d tb2 = _mm256_mul_pd(_mm256_load_pd(q2), _mm256_blend_pd(_mm256_broadcast_sd(p2 + 10), ii2, 0x8));
+    __m256d w = _mm256_permute2f128_pd(c1, c2, 0x20);    // [wy1 wz1 wy2 wz2]
+    __m256d inv = _mm256_permute2f128_pd(c1, c2, 0x31);  // [im1 ii1 im2 ii2]
+    const __m256d t = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(q1 + 4)), _mm_load_pd(q2 + 4), 1);
+    const __m256d tc = _mm256_mul_pd(t, _mm256_blend_pd(ii1, ii2, 0xC));
+    if constexpr (Owed) {
+      b1 = _mm256_add_pd(b1, _mm256_mul_pd(tb1, owed_v));
+      b2 = _mm256_add_pd(b2, _mm256_mul_pd(tb2, owed_v));
+      w = _mm256_add_pd(w, _mm256_mul_pd(tc, owed_v));
+      check = _mm256_add_pd(check, _mm256_add_pd(_mm256_add_pd(b1, b2), w));
+    }
+    b1 = _mm256_add_pd(b1, _mm256_mul_pd(tb1, half_v));
+    b2 = _mm256_add_pd(b2, _mm256_mul_pd(tb2, half_v));
+    w = _mm256_add_pd(w, _mm256_mul_pd(tc, half_v));
+    const __m256d old_r = _mm256_blend_pd(_mm256_broadcast_sd(p1 + 3), _mm256_broadcast_sd(p2 + 3), 0xC);
+    const __m256d r = Grow ? _mm256_mul_pd(old_r, factor_v) : old_r;  // [r1 r1 r2 r2]
+    a1 = _mm256_blend_pd(_mm256_add_pd(a1, _mm256_mul_pd(b1, drift)), _mm256_permute2f128_pd(r, r, 0x00), 0x8);
+    a2 = _mm256_blend_pd(_mm256_add_pd(a2, _mm256_mul_pd(b2, drift)), r, 0x8);
+    if constexpr (Grow) inv = _mm256_mul_pd(inv, inverses);
+    positions = _mm256_add_pd(positions, _mm256_add_pd(a1, a2));
+    const __m256d q = _mm256_mul_pd(_mm256_mul_pd(minus_gbr, r), r);  // [q1 q1 q2 q2], B2's -g_br a a
+    _mm256_store_pd(p1, a1), _mm256_store_pd(p1 + 4, b1);
+    _mm256_store_pd(p2, a2), _mm256_store_pd(p2 + 4, b2);
+    _mm256_store_pd(p1 + 8, _mm256_permute2f128_pd(w, inv, 0x20));
+    _mm256_store_pd(p2 + 8, _mm256_permute2f128_pd(w, inv, 0x31));
+    _mm256_store_pd(q1, _mm256_mul_pd(b1, _mm256_blend_pd(minus_gb, _mm256_permute2f128_pd(q, q, 0x00), 0x8)));
+    _mm256_store_pd(q2, _mm256_mul_pd(b2, _mm256_blend_pd(minus_gb, q, 0x8)));
+    const __m256d d = _mm256_mul_pd(w, q);
+    _mm_store_pd(q1 + 4, _mm256_castpd256_pd128(d));
+    _mm_store_pd(q2 + 4, _mm256_extractf128_pd(d, 1));
+    // vx vx + vy vy + vz vz of both, added in the arrays' order: [s1 s2].
+    const __m256d sq1 = _mm256_mul_pd(b1, b1), sq2 = _mm256_mul_pd(b2, b2);
+    const __m256d xz = _mm256_unpacklo_pd(sq1, sq2), yw = _mm256_unpackhi_pd(sq1, sq2);  // [x1 x2 z1 z2], [y1 y2 . .]
+    const __m128d speed = _mm_add_pd(_mm_add_pd(_mm256_castpd256_pd128(xz), _mm256_castpd256_pd128(yw)),
+                                     _mm256_extractf128_pd(xz, 1));
+    largest = _mm256_max_pd(_mm256_castpd128_pd256(speed), largest);
+    smallest = _mm256_min_pd(r, smallest);
+  };
+  std::size_t i = begin;
+  for (; i + 2 <= end; i += 2) two(P + 12 * i, FR + 8 * i, P + 12 * (i + 1), FR + 8 * (i + 1));
+  if (i < end) {
+    alignas(32) double copy_p[12], copy_q[8];
+    std::memcpy(copy_p, P + 12 * i, sizeof copy_p), std::memcpy(copy_q, FR + 8 * i, sizeof copy_q);
+    two(P + 12 * i, FR + 8 * i, copy_p, copy_q);
+  }
+  alignas(32) double l[4], s[4], c4[4], x4[4];
+  _mm256_store_pd(l, largest), _mm256_store_pd(s, smallest), _mm256_store_pd(c4, check), _mm256_store_pd(x4, positions);
+  return {std::max(l[0], l[1]), std::min(s[0], s[2]), c4[0] + c4[1] + c4[2] + c4[3], x4[0] + x4[1] + x4[2]};
+}
+
+// Particles::resync_inverses on the rows, right after a growth step's first half: the masses
+// are those that step gives (grown_mass), as the arrays' resync reads them.
+inline void rows_resync_inverses(double* __restrict P, std::size_t begin, std::size_t end, double density) {
+  for (std::size_t k = begin; k < end; ++k) {
+    double* row = P + 12 * k;
+    const double m = grown_mass(density, row[3]);
+    row[10] = 1.0 / m;
+    row[11] = Particles::inverse_inertia(m, row[3]);
+  }
+}
+
+// finish_particles<false, true> on the rows.
+inline double rows_kick(double* __restrict P, const double* __restrict FR, std::size_t begin, std::size_t end, double half) {
+  const __m256d half_v = _mm256_set1_pd(half);
+  __m256d check = _mm256_setzero_pd();
+  for (std::size_t i = begin; i < end; ++i) {
+    double* pr = P + 12 * i;
+    const double* fr = FR + 8 * i;
+    __m256d b = _mm256_load_pd(pr + 4), c = _mm256_load_pd(pr + 8);
+    const __m256d im = _mm256_broadcast_sd(pr + 10), ii = _mm256_broadcast_sd(pr + 11);
+    b = _mm256_add_pd(b, _mm256_mul_pd(_mm256_mul_pd(_mm256_load_pd(fr), _mm256_blend_pd(im, ii, 0x8)), half_v));
+    c = _mm256_add_pd(c, _mm256_mul_pd(_mm256_mul_pd(_mm256_load_pd(fr + 4), ii), half_v));
+    _mm256_store_pd(pr + 4, b);
+    _mm256_store_pd(pr + 8, c);
+    check = _mm256_add_pd(check, _mm256_add_pd(b, c));
+  }
+  alignas(32) double c4[4];
+  _mm256_store_pd(c4, check);
+  return c4[0] + c4[1] + c4[2] + c4[3];
+}
+#endif
+
+}  // namespace swell::particle_rows

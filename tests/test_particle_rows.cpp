@@ -31,7 +31,6 @@ void expect_same_masses(const Particles& a, const Particles& b) {
     ASSERT_EQ(std::memcmp(&a.mass[k], &b.mass[k], sizeof(double)), 0) << "particle " << k;
 }
 
-
 TEST(ParticleRows, GrowthRunIsBitwiseTheSameInRowsAndInArrays) {
   const Config c = growth();
   Simulation rows(c), arrays(c);

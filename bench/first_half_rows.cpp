@@ -1,9 +1,9 @@
-// The engine's first half step on particles in rows (particle_rows::rows_first_half, two
-// particles a vector) against the nineteenth session's form of it, one particle's row a
-// 256-bit vector, copied below as it was: the same operations lane by lane, so both must give
-// the same bits, which the program checks. N = 1728 (or the argument) particles in chunks of 256
-// as a step takes them, the growth step with the owed kick (a run's common case), 101 rounds of
-// 200 steps alternating, medians. docs/benchmarks.md, "Twentieth session".
+// The engine's first half step on particles in rows (particle_rows::rows_first_half, in an
+// AVX-512 build one particle a 512-bit vector) against its AVX2 form (two particles a 256-bit
+// vector, the twentieth session's): the same operations lane by lane, so both must give the same
+// bits, which the program checks. N = 1728 (or the argument) particles in chunks of 256 as a step
+// takes them, the growth step with the owed kick (a run's common case), 101 rounds of 200 steps
+// alternating, medians. docs/benchmarks.md, "Twenty-first session".
 // Run: taskset -c 0 build/bench/first_half_rows [N]
 #include <algorithm>
 #include <chrono>
@@ -16,81 +16,16 @@
 
 #include "particle_rows.hpp"
 
-#if defined(__AVX2__)
+#if defined(__AVX512F__)
 namespace {
 
 using swell::particle_rows::FirstHalf;
 
-// The nineteenth session's loop (bcffa7f), unchanged but for its name.
-template <bool Grow, bool Owed>
-FirstHalf one_per_vector(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
-                          double half, double dt, double factor, double gamma_b, double gamma_br) {
-  const double f2 = factor * factor;
-  const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
-  const __m256d owed_v = _mm256_set1_pd(owed), half_v = _mm256_set1_pd(half), factor_v = _mm256_set1_pd(factor);
-  const __m256d keep_grow = _mm256_setr_pd(1.0, 1.0, 1.0, Grow ? factor : 1.0);
-  const __m256d drift = _mm256_setr_pd(dt, dt, dt, 0.0);
-  const __m256d inverses = _mm256_setr_pd(1.0, 1.0, inv3, inv5);
-  const __m256d minus_gb = _mm256_set1_pd(-gamma_b), minus_gbr = _mm256_set1_pd(-gamma_br), zero = _mm256_setzero_pd();
-  // Four sets of accumulators, so that their chains of dependent adds do not bound the loop.
-  struct Sums {
-    __m256d largest, smallest, check, positions;
-  };
-  Sums acc[4];
-  for (Sums& u : acc) u = {zero, _mm256_set1_pd(std::numeric_limits<double>::infinity()), zero, zero};
-  auto one = [&](std::size_t i, Sums& u) __attribute__((always_inline)) {
-    double* pr = P + 12 * i;
-    double* fr = FR + 8 * i;
-    __m256d a = _mm256_load_pd(pr), b = _mm256_load_pd(pr + 4), c = _mm256_load_pd(pr + 8);
-    const __m256d im = _mm256_broadcast_sd(pr + 10), ii = _mm256_broadcast_sd(pr + 11);
-    const __m256d tb = _mm256_mul_pd(_mm256_load_pd(fr), _mm256_blend_pd(im, ii, 0x8));
-    const __m256d tc = _mm256_mul_pd(_mm256_load_pd(fr + 4), ii);
-    if constexpr (Owed) {
-      b = _mm256_add_pd(b, _mm256_mul_pd(tb, owed_v));
-      c = _mm256_add_pd(c, _mm256_mul_pd(tc, owed_v));
-      u.check = _mm256_add_pd(u.check, _mm256_add_pd(b, c));
-    }
-    b = _mm256_add_pd(b, _mm256_mul_pd(tb, half_v));
-    c = _mm256_add_pd(c, _mm256_mul_pd(tc, half_v));
-    a = _mm256_add_pd(_mm256_mul_pd(a, keep_grow), _mm256_mul_pd(b, drift));
-    if constexpr (Grow) c = _mm256_mul_pd(c, inverses);
-    u.positions = _mm256_add_pd(u.positions, a);
-    // The new radius, a * factor as in lane 3 of a, from its own broadcast.
-    const __m256d r = Grow ? _mm256_mul_pd(_mm256_broadcast_sd(pr + 3), factor_v) : _mm256_broadcast_sd(pr + 3);
-    const __m256d q = _mm256_mul_pd(_mm256_mul_pd(minus_gbr, r), r);
-    _mm256_store_pd(pr, a);
-    _mm256_store_pd(pr + 4, b);
-    _mm256_store_pd(pr + 8, c);
-    _mm256_store_pd(fr, _mm256_mul_pd(b, _mm256_blend_pd(minus_gb, q, 0x8)));
-    _mm256_store_pd(fr + 4, _mm256_mul_pd(c, _mm256_blend_pd(q, zero, 0xC)));
-    // vx vx + vy vy + vz vz in lane 0, added in the arrays' order.
-    const __m256d sq = _mm256_mul_pd(b, b);
-    const __m128d low = _mm256_castpd256_pd128(sq);
-    const __m128d speed = _mm_add_pd(_mm_add_pd(low, _mm_unpackhi_pd(low, low)), _mm256_extractf128_pd(sq, 1));
-    u.largest = _mm256_max_pd(_mm256_castpd128_pd256(speed), u.largest);
-    u.smallest = _mm256_min_pd(r, u.smallest);
-  };
-  std::size_t i = begin;
-  for (; i + 4 <= end; i += 4) one(i, acc[0]), one(i + 1, acc[1]), one(i + 2, acc[2]), one(i + 3, acc[3]);
-  for (; i < end; ++i) one(i, acc[0]);
-  FirstHalf f{0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0};
-  for (const Sums& u : acc) {
-    alignas(32) double l[4], s[4], c4[4], x4[4];
-    _mm256_store_pd(l, u.largest), _mm256_store_pd(s, u.smallest), _mm256_store_pd(c4, u.check);
-    _mm256_store_pd(x4, u.positions);
-    f.max_speed_sq = std::max(f.max_speed_sq, l[0]);
-    f.min_radius = std::min(f.min_radius, s[0]);
-    f.owed_check += c4[0] + c4[1] + c4[2] + c4[3];
-    f.position_check += x4[0] + x4[1] + x4[2];
-  }
-  return f;
-}
-
 // Each form as its own function, as a step calls it (inlined into the timing loop, the compiler
 // may schedule either differently).
-__attribute__((noinline)) FirstHalf nineteenth(double* P, double* FR, std::size_t c, std::size_t e, double owed,
-                                               double half, double dt, double factor, double gb, double gbr) {
-  return one_per_vector<true, true>(P, FR, c, e, owed, half, dt, factor, gb, gbr);
+__attribute__((noinline)) FirstHalf two_a_vector(double* P, double* FR, std::size_t c, std::size_t e, double owed,
+                                                 double half, double dt, double factor, double gb, double gbr) {
+  return swell::particle_rows::rows_first_half_avx2<true, true>(P, FR, c, e, owed, half, dt, factor, gb, gbr);
 }
 __attribute__((noinline)) FirstHalf engine(double* P, double* FR, std::size_t c, std::size_t e, double owed, double half,
                                            double dt, double factor, double gb, double gbr) {
@@ -134,7 +69,7 @@ int main(int argc, char** argv) {
         for (std::size_t c = 0; c < n; c += 256) {
           const std::size_t e = std::min(n, c + 256);
           if (old_form)
-            f_before = nineteenth(rows.particles, rows.forces, c, e, owed, half, dt, factor, gb, gbr);
+            f_before = two_a_vector(rows.particles, rows.forces, c, e, owed, half, dt, factor, gb, gbr);
           else
             f_now = engine(rows.particles, rows.forces, c, e, owed, half, dt, factor, gb, gbr);
         }
@@ -145,14 +80,14 @@ int main(int argc, char** argv) {
   std::sort(us_now.begin(), us_now.end());
   const bool same = std::memcmp(before.particles, now.particles, 20 * n * sizeof(double)) == 0 &&
                     f_before.max_speed_sq == f_now.max_speed_sq && f_before.min_radius == f_now.min_radius;
-  std::printf("N = %zu: one particle a vector %.3f us a step, two particles a vector %.3f us, ratio %.3f; %s\n", n,
+  std::printf("N = %zu: two particles a 256-bit vector %.3f us a step, one a 512-bit vector (the engine's) %.3f us, ratio %.3f; %s\n", n,
               us_before[kRounds / 2], us_now[kRounds / 2], us_before[kRounds / 2] / us_now[kRounds / 2],
               same ? "the same bits" : "NOT the same bits");
   return same ? 0 : 1;
 }
 #else
 int main() {
-  std::fprintf(stderr, "first_half_rows: the rows' loops need an AVX2 build\n");
+  std::fprintf(stderr, "first_half_rows: compares the rows' AVX-512 loop with its AVX2 form, and needs an AVX-512 build\n");
   return 2;
 }
 #endif

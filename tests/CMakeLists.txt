@@ -30,6 +30,8 @@ swell_test(test_reference_traces physics test_reference_traces.cpp)
 swell_test(test_neighbors unit test_neighbors.cpp)
 swell_test(test_contacts_first unit test_contacts_first.cpp)
 swell_test(test_particle_rows unit test_particle_rows.cpp)
+# The rows' loops are internal to the engine; their forms are compared directly.
+target_include_directories(test_particle_rows PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 swell_test(test_dynamics physics test_dynamics.cpp)
 swell_test(test_config unit test_config.cpp)
 swell_test(test_memory_estimate unit test_memory_estimate.cpp)

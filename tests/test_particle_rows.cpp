@@ -2,8 +2,15 @@
 // run with the rows and the same run in the arrays end in the same state, step for step.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <limits>
+#include <random>
+#include <utility>
+#include <vector>
 
+#include "particle_rows.hpp"
 #include "particles_compare.hpp"
 #include "swell/engine/config.hpp"
 #include "swell/engine/simulation.hpp"
@@ -71,5 +78,65 @@ TEST(ParticleRows, SingleStepsGiveTheStepsOfAdvance) {
   expect_bitwise_same(stepped.particles(), advanced.particles());
   expect_same_masses(stepped.particles(), advanced.particles());
 }
+
+#if defined(__AVX512F__)
+// Rows of random particles and forces, 64-byte aligned as the engine's.
+struct RandomRows {
+  std::vector<double> storage;
+  double *particles, *forces;
+  RandomRows(std::size_t n, std::uint32_t seed) : storage(20 * n + 16) {
+    particles = storage.data() + (8 - reinterpret_cast<std::uintptr_t>(storage.data()) / 8 % 8) % 8;
+    forces = particles + (12 * n + 7) / 8 * 8;
+    std::mt19937_64 random(seed);
+    std::uniform_real_distribution<double> value(-1.0, 1.0), positive(0.5, 2.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t f = 0; f < 10; ++f) particles[12 * i + f] = value(random);
+      particles[12 * i + 3] = 1e-3 * positive(random);
+      particles[12 * i + 10] = positive(random), particles[12 * i + 11] = positive(random);
+      for (std::size_t f = 0; f < 6; ++f) forces[8 * i + f] = value(random);
+      forces[8 * i + 6] = forces[8 * i + 7] = 0.0;
+    }
+  }
+};
+
+template <bool Grow, bool Owed>
+void expect_forms_agree(std::size_t begin, std::size_t end) {
+  namespace rows = swell::particle_rows;
+  constexpr std::size_t n = 37;
+  RandomRows a(n, 7), b(n, 7);
+  const double owed = 0.3, half = 0.5, dt = 0.7, factor = 1.0 + 3e-7, gb = 0.2, gbr = 0.4;
+  const rows::FirstHalf fa = rows::rows_first_half_avx2<Grow, Owed>(a.particles, a.forces, begin, end, owed, half, dt, factor, gb, gbr);
+  const rows::FirstHalf fb = rows::rows_first_half_avx512<Grow, Owed>(b.particles, b.forces, begin, end, owed, half, dt, factor, gb, gbr);
+  for (std::size_t k = 0; k < 20 * n + 8; ++k)
+    ASSERT_EQ(std::memcmp(&a.particles[k], &b.particles[k], sizeof(double)), 0)
+        << "Grow " << Grow << " Owed " << Owed << ", particles [" << begin << ", " << end << "): double " << k
+        << " of the rows (" << a.particles[k] << " and " << b.particles[k] << ")";
+  EXPECT_EQ(fa.max_speed_sq, fb.max_speed_sq);
+  EXPECT_EQ(fa.min_radius, fb.min_radius);
+  // Only the checks' finiteness is read: they add in different orders.
+  EXPECT_TRUE(std::isfinite(fb.owed_check) && std::isfinite(fb.position_check));
+}
+
+// The AVX-512 first half (one particle a 512-bit vector), which the engine takes in such builds,
+// writes every bit of the rows as the AVX2 form does, also on ranges of odd length and with an
+// odd start, and finds the same largest speed and smallest radius.
+TEST(ParticleRows, FirstHalfFormsGiveTheSameBits) {
+  for (const auto& [begin, end] : {std::pair<std::size_t, std::size_t>{0, 37}, {0, 36}, {3, 20}, {5, 6}, {8, 8}}) {
+    expect_forms_agree<true, true>(begin, end);
+    expect_forms_agree<true, false>(begin, end);
+    expect_forms_agree<false, true>(begin, end);
+    expect_forms_agree<false, false>(begin, end);
+  }
+}
+
+// A non-finite velocity after the owed kick shows in the check, which the step turns into an error.
+TEST(ParticleRows, FirstHalfCheckSeesANonFiniteVelocity) {
+  RandomRows rows(9, 3);
+  rows.forces[8 * 4 + 1] = std::numeric_limits<double>::infinity();
+  const auto f = swell::particle_rows::rows_first_half_avx512<true, true>(rows.particles, rows.forces, 0, 9, 0.3, 0.5, 0.7,
+                                                                          1.0, 0.2, 0.4);
+  EXPECT_FALSE(std::isfinite(f.owed_check));
+}
+#endif
 
 }  // namespace

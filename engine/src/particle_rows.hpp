@@ -41,8 +41,9 @@ struct FirstHalf {
 // never written and stay zero. The masses are not kept: export_rows() computes them from the
 // radii as this loop's arrays twin does. The checks' sums add in another order (an odd last
 // particle, paired with a copy of itself, twice), which only their finiteness is read for.
+// rows_first_half below takes the AVX-512 form where the build has it.
 template <bool Grow, bool Owed>
-FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
+FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
                           double half, double dt, double factor, double gamma_b, double gamma_br) {
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
@@ -106,6 +107,103 @@ FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size
   alignas(32) double l[4], s[4], c4[4], x4[4];
   _mm256_store_pd(l, largest), _mm256_store_pd(s, smallest), _mm256_store_pd(c4, check), _mm256_store_pd(x4, positions);
   return {std::max(l[0], l[1]), std::min(s[0], s[2]), c4[0] + c4[1] + c4[2] + c4[3], x4[0] + x4[1] + x4[2]};
+}
+
+#if defined(__AVX512F__)
+// The same, one particle a 512-bit vector: [vx vy vz wx wy wz im ii] is one unaligned load (rows
+// are 12 doubles), and the force row [fx fy fz tx ty tz 0 0] another, so that the kick, the
+// owed kick and the new inverses are one multiplication or addition each. Lanes 6 and 7 of the
+// forces are zero, so the kick's product there is zero and leaves im and ii as they are; the
+// new forces are written with those lanes masked to zero. Every lane does what it does in
+// rows_first_half_avx2, so the rows get the same bits (ParticleRows tests); the speeds of two
+// particles are summed in one vector, in the arrays' order (vx vx + vy vy) + vz vz. On a core
+// with full-width 512-bit units (Zen 5) this is 1.24 times as fast as the two-particle 256-bit
+// form (bench/first_half_rows, docs/benchmarks.md "Twenty-first session"). The force rows must
+// be 64-byte aligned, as the engine's are.
+// Lane moves as vector shuffles: GCC 12's intrinsics for them pass an undefined vector that
+// -Wmaybe-uninitialized reports.
+inline __m256d low_half(__m512d x) { return __builtin_shufflevector(x, x, 0, 1, 2, 3); }
+inline __m512d joined(__m256d a, __m256d b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
+
+template <bool Grow, bool Owed>
+FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end,
+                                 double owed, double half, double dt, double factor, double gamma_b, double gamma_br) {
+  const double f2 = factor * factor;
+  const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
+  const __m512d owed_v = _mm512_set1_pd(owed), half_v = _mm512_set1_pd(half), factor_v = _mm512_set1_pd(factor);
+  const __m256d drift = _mm256_setr_pd(dt, dt, dt, 0.0);
+  const __m512d inverses = _mm512_setr_pd(1.0, 1.0, 1.0, 1.0, 1.0, 1.0, inv3, inv5);
+  const __m512d minus_gb = _mm512_set1_pd(-gamma_b), minus_gbr = _mm512_set1_pd(-gamma_br);
+  // Two sets of running sums, one for each particle of a pair, so that their chains of
+  // dependent adds are half as long.
+  __m512d check[2] = {_mm512_setzero_pd(), _mm512_setzero_pd()};
+  __m256d positions[2] = {_mm256_setzero_pd(), _mm256_setzero_pd()};
+  __m256d smallest = _mm256_set1_pd(std::numeric_limits<double>::infinity());
+  __m512d largest = _mm512_setzero_pd();
+  // One particle's first half; returns its new [vx vy vz wx] and sets r to its new radius.
+  auto one = [&](std::size_t i, int set, __m512d& r) __attribute__((always_inline)) {
+    double* p = P + 12 * i;
+    double* q = FR + 8 * i;
+    __m512d vw = _mm512_loadu_pd(p + 4);
+    const __m512d scale = _mm512_mask_blend_pd(0x38, _mm512_set1_pd(p[10]), _mm512_set1_pd(p[11]));
+    const __m512d kick = _mm512_mul_pd(_mm512_load_pd(q), scale);
+    if constexpr (Owed) {
+      vw = _mm512_add_pd(vw, _mm512_mul_pd(kick, owed_v));
+      check[set] = _mm512_mask_add_pd(check[set], 0x3F, check[set], vw);
+    }
+    vw = _mm512_add_pd(vw, _mm512_mul_pd(kick, half_v));
+    const __m512d old_r = _mm512_set1_pd(p[3]);
+    r = Grow ? _mm512_mul_pd(old_r, factor_v) : old_r;
+    const __m256d v = low_half(vw);
+    // x + v dt in lanes 0-2, the new radius in lane 3.
+    const __m256d x = _mm256_mask_add_pd(low_half(r), 0x7, _mm256_load_pd(p), _mm256_mul_pd(v, drift));
+    if constexpr (Grow) vw = _mm512_mask_mul_pd(vw, 0xC0, vw, inverses);
+    positions[set] = _mm256_add_pd(positions[set], x);
+    const __m512d damping = _mm512_mul_pd(_mm512_mul_pd(minus_gbr, r), r);  // B2's -g_br a a
+    _mm256_store_pd(p, x);
+    _mm512_storeu_pd(p + 4, vw);
+    _mm512_store_pd(q, _mm512_maskz_mul_pd(0x3F, vw, _mm512_mask_blend_pd(0x38, minus_gb, damping)));
+    return v;
+  };
+  // Both particles' vx vx + vy vy + vz vz, in lanes 0 and 4.
+  auto speeds = [&](__m256d v1, __m256d v2) __attribute__((always_inline)) {
+    const __m512d v = joined(v1, v2);
+    const __m512d sq = _mm512_mul_pd(v, v);
+    const __m512d xy = _mm512_add_pd(sq, __builtin_shufflevector(sq, sq, 1, 0, 3, 2, 5, 4, 7, 6));
+    const __m512d z = __builtin_shufflevector(sq, sq, 2, 2, 2, 2, 6, 6, 6, 6);
+    largest = _mm512_mask_max_pd(largest, 0x11, _mm512_add_pd(xy, z), largest);
+  };
+  std::size_t i = begin;
+  for (; i + 2 <= end; i += 2) {
+    __m512d r1, r2;
+    const __m256d v1 = one(i, 0, r1), v2 = one(i + 1, 1, r2);
+    speeds(v1, v2);
+    smallest = _mm256_min_pd(_mm256_min_pd(low_half(r1), low_half(r2)), smallest);
+  }
+  if (i < end) {
+    __m512d r1;
+    const __m256d v1 = one(i, 0, r1);
+    speeds(v1, v1);
+    smallest = _mm256_min_pd(low_half(r1), smallest);
+  }
+  alignas(64) double l[8], s[4], c8[8], x4[4];
+  _mm512_store_pd(l, largest), _mm256_store_pd(s, smallest), _mm512_store_pd(c8, _mm512_add_pd(check[0], check[1]));
+  _mm256_store_pd(x4, _mm256_add_pd(positions[0], positions[1]));
+  double c = 0.0;
+  for (double v : c8) c += v;
+  return {std::max(l[0], l[4]), s[0], c, x4[0] + x4[1] + x4[2]};
+}
+#endif
+
+// The first half step on rows, in the widest form the build has.
+template <bool Grow, bool Owed>
+FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
+                          double half, double dt, double factor, double gamma_b, double gamma_br) {
+#if defined(__AVX512F__)
+  return rows_first_half_avx512<Grow, Owed>(P, FR, begin, end, owed, half, dt, factor, gamma_b, gamma_br);
+#else
+  return rows_first_half_avx2<Grow, Owed>(P, FR, begin, end, owed, half, dt, factor, gamma_b, gamma_br);
+#endif
 }
 
 // Particles::resync_inverses on the rows, right after a growth step's first half: the masses

@@ -5,6 +5,7 @@
 // same bits. Internal to the engine; bench/first_half_rows.cpp times it.
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 
@@ -204,6 +205,52 @@ FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size
 #else
   return rows_first_half_avx2<Grow, Owed>(P, FR, begin, end, owed, half, dt, factor, gamma_b, gamma_br);
 #endif
+}
+
+// The ordered sum (Simulation::contact_part) into the force rows, in one pass over the touching
+// pairs in key order: each pair's terms of its second particle j (minus the force, its torque
+// tj) into j's row at once, and of its first particle (the force, ti) into a running sum that
+// goes into i's row where i's run of pairs ends. Pairs are keyed (id_i, id_j) with id_i < id_j,
+// so all of i's second-particle terms come before its run: the additions are those of the
+// arrays' two passes (add_second_particle_sums, then add_first_particle_sums), in their order.
+// Without a branch where a run ends, which mispredicts: every pair adds the running sum to i's
+// row and stores it there at a run's end, else to a scratch row; the running sum is then kept
+// or cleared by a mask. Rows must be 32-byte aligned. docs/benchmarks.md "Twenty-first session".
+inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
+                             const double* __restrict fx, const double* __restrict fy, const double* __restrict fz,
+                             const double* __restrict tix, const double* __restrict tiy, const double* __restrict tiz,
+                             const double* __restrict tjx, const double* __restrict tjy, const double* __restrict tjz,
+                             const std::int32_t* __restrict list, std::size_t count, double* __restrict rows) {
+  if (count == 0) return;
+  alignas(32) double scratch[8];
+  const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
+  __m256d run_low = _mm256_setzero_pd();  // [fx fy fz tix] of i's run so far
+  __m128d run_high = _mm_setzero_pd();    // [tiy tiz]
+  std::int32_t i = pi[list[0]];
+  for (std::size_t t = 0; t < count; ++t) {
+    const auto q = static_cast<std::size_t>(list[t]);
+    const std::int32_t next = t + 1 < count ? pi[list[t + 1]] : -1;
+    const __m256d force = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadh_pd(_mm_load_sd(fx + q), fy + q)),
+                                               _mm_loadh_pd(_mm_load_sd(fz + q), tix + q), 1);
+    // j's row: k - f as k + (-f), the same bits.
+    double* kj = rows + 8 * static_cast<std::size_t>(pj[q]);
+    const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(tjx + q), 0x8);
+    _mm256_store_pd(kj, _mm256_add_pd(_mm256_load_pd(kj), to_j));
+    _mm_store_pd(kj + 4, _mm_add_pd(_mm_load_pd(kj + 4), _mm_loadh_pd(_mm_load_sd(tjy + q), tjz + q)));
+    run_low = _mm256_add_pd(run_low, force);
+    run_high = _mm_add_pd(run_high, _mm_loadh_pd(_mm_load_sd(tiy + q), tiz + q));
+    double* ki = rows + 8 * static_cast<std::size_t>(i);
+    const __m256d low = _mm256_add_pd(_mm256_load_pd(ki), run_low);
+    const __m128d high = _mm_add_pd(_mm_load_pd(ki + 4), run_high);
+    const bool run_ends = next != i;
+    double* target = run_ends ? ki : scratch;
+    _mm256_store_pd(target, low);
+    _mm_store_pd(target + 4, high);
+    const __m256d keep = _mm256_castsi256_pd(_mm256_set1_epi64x(run_ends ? 0 : -1));
+    run_low = _mm256_and_pd(run_low, keep);
+    run_high = _mm_and_pd(run_high, _mm256_castpd256_pd128(keep));
+    i = next;
+  }
 }
 
 // Particles::resync_inverses on the rows, right after a growth step's first half: the masses

@@ -221,6 +221,7 @@ using particle_rows::FirstHalf;
 using particle_rows::grown_mass;
 #if defined(__AVX2__)
 using particle_rows::rows_first_half;
+using particle_rows::rows_ordered_sum;
 using particle_rows::rows_kick;
 using particle_rows::rows_resync_inverses;
 #endif
@@ -365,36 +366,6 @@ struct PairTerms {
 };
 PairTerms first_particle_terms(const kernels::PairResultView& r) { return {r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz}; }
 PairTerms second_particle_terms(const kernels::PairResultView& r) { return {r.fx, r.fy, r.fz, r.tjx, r.tjy, r.tjz}; }
-
-// add_second_particle_sums and add_first_particle_sums into force rows, the same additions in
-// the same order. Kept apart rather than templated over the layout: a template with an accessor
-// lost __restrict and ran both layouts 0.85-1.0 times as fast (docs/benchmarks.md).
-void add_second_particle_rows(const std::int32_t* __restrict pj, const PairTerms c, const std::int32_t* __restrict list,
-                              std::size_t count, double* __restrict rows) {
-  for (std::size_t t = 0; t < count; ++t) {
-    const auto q = static_cast<std::size_t>(list[t]);
-    double* k = rows + 8 * static_cast<std::size_t>(pj[q]);
-    k[0] -= c.fx[q], k[1] -= c.fy[q], k[2] -= c.fz[q];
-    k[3] += c.tx[q], k[4] += c.ty[q], k[5] += c.tz[q];
-  }
-}
-void add_first_particle_rows(const std::int32_t* __restrict pi, const PairTerms c, const std::int32_t* __restrict list,
-                             std::size_t count, double* __restrict rows) {
-  std::size_t t = 0;
-  while (t < count) {
-    const auto i = pi[list[t]];
-    double sx = 0, sy = 0, sz = 0, ux = 0, uy = 0, uz = 0;
-    for (; t < count && pi[list[t]] == i; ++t) {
-      const auto q = static_cast<std::size_t>(list[t]);
-      sx += c.fx[q], sy += c.fy[q], sz += c.fz[q];
-      ux += c.tx[q], uy += c.ty[q], uz += c.tz[q];
-    }
-    double* k = rows + 8 * static_cast<std::size_t>(i);
-    k[0] += sx, k[1] += sy, k[2] += sz;
-    k[3] += ux, k[4] += uy, k[5] += uz;
-  }
-}
-
 
 // The ordered sum of the per-pair results of the pairs in `list` (pair order) into F and q: it
 // does not depend on how the pairs were computed. Pairs are sorted by (id_i, id_j), so a
@@ -571,11 +542,14 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
   if (front_end < end)
     list = kernels::touching_in_key_order(list, count, static_cast<std::int32_t>(front_end), pairs_.key_rank().data(),
                                           touching_by_key_[static_cast<std::size_t>(part)].data());
+#if defined(__AVX2__)
   if (rows_current_) {
-    add_second_particle_rows(pairs_.second().data(), second_particle_terms(results), list, count, force_rows_.data());
-    add_first_particle_rows(pairs_.first().data(), first_particle_terms(results), list, count, force_rows_.data());
+    const kernels::PairResultView& r = results;
+    rows_ordered_sum(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy,
+                     r.tjz, list, count, force_rows_.data());
     return largest;
   }
+#endif
   const ForceSums sums = part == 0 ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
   add_second_particle_sums(pairs_.second().data(), second_particle_terms(results), list, count, sums);
   add_first_particle_sums(pairs_.first().data(), first_particle_terms(results), list, count, sums);

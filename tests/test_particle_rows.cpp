@@ -38,7 +38,15 @@ void expect_same_masses(const Particles& a, const Particles& b) {
     ASSERT_EQ(std::memcmp(&a.mass[k], &b.mass[k], sizeof(double)), 0) << "particle " << k;
 }
 
+// The engine keeps particles in rows only in builds with AVX2 (Simulation::rows_apply).
+#if defined(__AVX2__)
+#define SWELL_SKIP_WITHOUT_ROWS()
+#else
+#define SWELL_SKIP_WITHOUT_ROWS() GTEST_SKIP() << "this build has no AVX2: the engine never keeps the particles in rows"
+#endif
+
 TEST(ParticleRows, GrowthRunIsBitwiseTheSameInRowsAndInArrays) {
+  SWELL_SKIP_WITHOUT_ROWS();
   const Config c = growth();
   Simulation rows(c), arrays(c);
   arrays.set_particle_rows(false);
@@ -69,6 +77,7 @@ TEST(ParticleRows, GrowthRunIsBitwiseTheSameInRowsAndInArrays) {
 
 TEST(ParticleRows, SingleStepsGiveTheStepsOfAdvance) {
   // step() brings the arrays up to date after every step; advance() only at its end.
+  SWELL_SKIP_WITHOUT_ROWS();
   const Config c = growth();
   Simulation stepped(c), advanced(c);
   for (int k = 0; k < 20000; ++k) stepped.step();

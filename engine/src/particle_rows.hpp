@@ -123,7 +123,7 @@ inline __m512d joined(__m256d a, __m256d b) { return __builtin_shufflevector(a, 
 // new forces are written with those lanes masked to zero. Every lane does what it does in
 // rows_first_half_avx2, so the rows get the same bits (ParticleRows tests); the speeds of two
 // particles are summed in one vector, in the arrays' order (vx vx + vy vy) + vz vz. On a core
-// with full-width 512-bit units (Zen 5) this is 1.23-1.26 times as fast as the two-particle 256-bit
+// with full-width 512-bit units (Zen 5) this is 1.31-1.33 times as fast as the two-particle 256-bit
 // form (bench/first_half_rows, docs/benchmarks.md "Twenty-first session"). The force rows must
 // be 64-byte aligned, as the engine's are.
 template <bool Grow, bool Owed>
@@ -153,7 +153,11 @@ FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, st
       check[set] = _mm512_mask_add_pd(check[set], 0x3F, check[set], vw);
     }
     vw = _mm512_add_pd(vw, _mm512_mul_pd(kick, half_v));
-    const __m512d old_r = _mm512_set1_pd(p[3]);
+    // The radius broadcast from memory and kept a vector: left to itself, GCC multiplies the
+    // radius and the damping as scalars and broadcasts the results, two shuffles a particle on a
+    // pipe the multiplications need (the loop 1.08 times as fast without them).
+    __m512d old_r = _mm512_set1_pd(p[3]);
+    __asm__("" : "+v"(old_r));
     r = Grow ? _mm512_mul_pd(old_r, factor_v) : old_r;
     const __m256d v = low_half(vw);
     // x + v dt in lanes 0-2, the new radius in lane 3.

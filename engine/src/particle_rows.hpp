@@ -216,17 +216,16 @@ FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size
 // tj) into j's row at once, and of its first particle (the force, ti) into a running sum that
 // goes into i's row where i's run of pairs ends. Pairs are keyed (id_i, id_j) with id_i < id_j,
 // so all of i's second-particle terms come before its run: the additions are those of the
-// arrays' two passes (add_second_particle_sums, then add_first_particle_sums), in their order.
-// Without a branch where a run ends, which mispredicts: every pair adds the running sum to i's
-// row and stores it there at a run's end, else to a scratch row; the running sum is then kept
-// or cleared by a mask. Rows must be 32-byte aligned. docs/benchmarks.md "Twenty-first session".
+// arrays' two passes (add_second_particle_sums, then add_first_particle_sums), in their order,
+// with each pair's result columns read once. A form without the branch at a run's end (the
+// row chosen by masks, a scratch row elsewhere) was slower in the engine's steps
+// (docs/benchmarks.md, "Twenty-first session"). Rows must be 32-byte aligned.
 inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
                              const double* __restrict fx, const double* __restrict fy, const double* __restrict fz,
                              const double* __restrict tix, const double* __restrict tiy, const double* __restrict tiz,
                              const double* __restrict tjx, const double* __restrict tjy, const double* __restrict tjz,
                              const std::int32_t* __restrict list, std::size_t count, double* __restrict rows) {
   if (count == 0) return;
-  alignas(32) double scratch[8];
   const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
   __m256d run_low = _mm256_setzero_pd();  // [fx fy fz tix] of i's run so far
   __m128d run_high = _mm_setzero_pd();    // [tiy tiz]
@@ -243,16 +242,13 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
     _mm_store_pd(kj + 4, _mm_add_pd(_mm_load_pd(kj + 4), _mm_loadh_pd(_mm_load_sd(tjy + q), tjz + q)));
     run_low = _mm256_add_pd(run_low, force);
     run_high = _mm_add_pd(run_high, _mm_loadh_pd(_mm_load_sd(tiy + q), tiz + q));
-    double* ki = rows + 8 * static_cast<std::size_t>(i);
-    const __m256d low = _mm256_add_pd(_mm256_load_pd(ki), run_low);
-    const __m128d high = _mm_add_pd(_mm_load_pd(ki + 4), run_high);
-    const bool run_ends = next != i;
-    double* target = run_ends ? ki : scratch;
-    _mm256_store_pd(target, low);
-    _mm_store_pd(target + 4, high);
-    const __m256d keep = _mm256_castsi256_pd(_mm256_set1_epi64x(run_ends ? 0 : -1));
-    run_low = _mm256_and_pd(run_low, keep);
-    run_high = _mm_and_pd(run_high, _mm256_castpd256_pd128(keep));
+    if (next != i) {  // i's run ends here
+      double* ki = rows + 8 * static_cast<std::size_t>(i);
+      _mm256_store_pd(ki, _mm256_add_pd(_mm256_load_pd(ki), run_low));
+      _mm_store_pd(ki + 4, _mm_add_pd(_mm_load_pd(ki + 4), run_high));
+      run_low = _mm256_setzero_pd();
+      run_high = _mm_setzero_pd();
+    }
     i = next;
   }
 }

@@ -1,8 +1,9 @@
 #pragma once
 // The particle update of a step on particles kept in the kernel's packed rows (Simulation's
-// rows, set_particle_rows): the first half step, the inverses' resync and the second half kick,
-// each the same arithmetic as its twin on the arrays in simulation.cpp, so that both give the
-// same bits. Internal to the engine; bench/first_half_rows.cpp times it.
+// rows, set_particle_rows): the first half step, the ordered sum of the contacts' forces, the
+// inverses' resync and the second half kick, each the same arithmetic as its twin on the arrays
+// in simulation.cpp, so that both give the same bits. Internal to the engine;
+// bench/first_half_rows.cpp times the first half.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>

@@ -45,8 +45,8 @@ struct FirstHalf {
 // particle, paired with a copy of itself, twice), which only their finiteness is read for.
 // rows_first_half below takes the AVX-512 form where the build has it.
 template <bool Grow, bool Owed>
-FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end, double owed,
-                          double half, double dt, double factor, double gamma_b, double gamma_br) {
+FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std::size_t begin, std::size_t end,
+                               double owed, double half, double dt, double factor, double gamma_b, double gamma_br) {
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
   const __m256d owed_v = _mm256_set1_pd(owed), half_v = _mm256_set1_pd(half), factor_v = _mm256_set1_pd(factor);

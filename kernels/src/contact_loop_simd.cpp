@@ -192,10 +192,10 @@ bool all_apart_zeroed(const std::uint8_t* flags) {
 // What every block of one loop shares, computed once per loop.
 struct LoopConstants {
   const ContactParams& params;
-  LawConstants law;
+  const LawConstants& law;
   double box_length, inverse_box_length, dt;
-  LoopConstants(const ContactParams& p, double box, double step)
-      : params(p), law(p), box_length(box), inverse_box_length(1.0 / box), dt(step) {}
+  LoopConstants(const ContactParams& p, const LawConstants& l, double box, double step)
+      : params(p), law(l), box_length(box), inverse_box_length(1.0 / box), dt(step) {}
 };
 
 // Pair indices whose law is run later in full batches (see block()).
@@ -323,7 +323,14 @@ void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& 
 template <class T>
 void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, const PairResultView& out,
           std::size_t begin, std::size_t end, double box_length, const ContactParams& params, double dt) {
-  const LoopConstants c(params, box_length, dt);
+  // The law's constants are read through a pointer the compiler cannot trace, so that it reads
+  // each from memory into the instruction that uses it (an embedded broadcast), batch by batch.
+  // Seen as the loop's own, they were broadcast once into vector registers, which the law
+  // needs: 18 more spills and reloads a batch, and the kernel 2% slower.
+  const LawConstants law(params);
+  const LawConstants* opaque = &law;
+  __asm__("" : "+r"(opaque));
+  const LoopConstants c(params, *opaque, box_length, dt);
   constexpr std::size_t W = Traits<T>::width;
   thread_local Deferred deferred;
   deferred.clear();

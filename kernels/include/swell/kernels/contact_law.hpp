@@ -36,19 +36,28 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
   r.touching = g.overlap > T(0.0);
 
   T max_overlap = h.max_overlap;
-  const T f_n = normal_force(g.overlap, g.d_ij, g.inverse_d_ij, v.normal, max_overlap, params.normal, c.range);
+  const T f_n = normal_force(g.overlap, g.d_ij, g.inverse_d_ij, v.normal, max_overlap, c.normal, c.range);
   const T coulomb = params.coulomb == CoulombNormalForce::AdhesionCorrected
-                        ? lanes::max(T(0.0), f_n + T(params.normal.kc) * g.overlap)
+                        ? lanes::max(T(0.0), f_n + T(c.normal.kc) * g.overlap)
                         : lanes::abs(f_n);  // S3
 
   V sliding = h.sliding, rolling = h.rolling;
   rotate_tangential(sliding, rolling, n);
   sliding = sliding + v.sliding * dt;
-  const ModeLanes<T> slide = spring_dashpot_coulomb(sliding, v.sliding, params.sliding, c.sliding_minus_inverse_k, coulomb);
+  ModeLanes<T> slide = trial_force(sliding, v.sliding, c.sliding, coulomb);
   rolling = rolling + v.rolling * dt;
-  const ModeLanes<T> roll = spring_dashpot_coulomb(rolling, v.rolling, params.rolling, c.rolling_minus_inverse_k, coulomb);
+  ModeLanes<T> roll = trial_force(rolling, v.rolling, c.rolling, coulomb);
   T twist_length = integrate_torsion(h.torsion, n, v.spin, dt);
-  const AxialLanes<T> twist = axial_spring_dashpot_coulomb(twist_length, v.spin, params.torsion, c.torsion_minus_inverse_k, coulomb);
+  AxialLanes<T> twist = axial_trial_force(twist_length, v.spin, c.torsion, coulomb);
+  // S6 behind one test of all three modes: a batch whose springs all stick, the common case,
+  // runs straight on. Behind a test per mode, the compiler kept every trial force in two stack
+  // slots across each test, 21 stores and loads a batch (docs/benchmarks.md, "Twenty-second
+  // session").
+  if (!lanes::none(lanes::either(lanes::either(slide.at_limit, roll.at_limit), twist.at_limit))) {
+    if (!lanes::none(slide.at_limit)) coulomb_limit(slide, sliding, v.sliding, c.sliding, coulomb);
+    if (!lanes::none(roll.at_limit)) coulomb_limit(roll, rolling, v.rolling, c.rolling, coulomb);
+    if (!lanes::none(twist.at_limit)) axial_coulomb_limit(twist, twist_length, v.spin, c.torsion, coulomb);
+  }
   const V torsion = n * twist_length;
 
   const V force = f_n * n + slide.force;  // N7, Q1

@@ -23,6 +23,12 @@ xsimd::batch_bool<double, A> both(const xsimd::batch_bool<double, A>& a, const x
   return a & b;
 }
 
+inline bool either(bool a, bool b) { return a || b; }
+template <class A>
+xsimd::batch_bool<double, A> either(const xsimd::batch_bool<double, A>& a, const xsimd::batch_bool<double, A>& b) {
+  return a | b;
+}
+
 inline bool none(bool m) { return !m; }
 template <class A>
 bool none(const xsimd::batch_bool<double, A>& m) { return xsimd::none(m); }

@@ -9,17 +9,17 @@ namespace swell::kernels {
 // inverse_d_ij = 1 / d_ij (the geometry has it without another division).
 template <class T>
 SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& inverse_d_ij, const T& v_n, T& max_overlap,
-                            const NormalParams& p, const PlasticityRange& range) {
+                            const NormalConstants& p, const PlasticityRange& range) {
   T f_el;
-  if (p.k1 == p.k2_hat) {
+  if (p.linear) {
     f_el = T(p.k1) * delta;  // N1: plain linear spring
   } else {
     const T delta_star = T(range.star) * d_ij;                                                        // N1
     max_overlap = lanes::select(delta > max_overlap, lanes::min(delta, delta_star), max_overlap);     // N2
-    const T k2 = T(p.k1) + T(p.k2_hat - p.k1) * (max_overlap * inverse_d_ij * T(range.inverse_star));         // N3
+    const T k2 = T(p.k1) + T(p.k2_hat_minus_k1) * (max_overlap * inverse_d_ij * T(range.inverse_star));         // N3
     const T delta0 = (T(1.0) - T(p.k1) / k2) * max_overlap;                                          // N4
     f_el = k2 * (delta - delta0);                                                                    // N5
-    const T adhesive_floor = -T(p.kc) * delta;
+    const T adhesive_floor = T(p.minus_kc) * delta;
     const auto at_limit = lanes::both(f_el < adhesive_floor, k2 != T(p.k1));                          // N6
     if (!lanes::none(at_limit)) {
       const T safe = lanes::select(at_limit, k2 - T(p.k1), T(1.0));

@@ -45,17 +45,31 @@ struct ContactParams {
   CoulombNormalForce coulomb = CoulombNormalForce::AdhesionCorrected;
 };
 
-// The quotients of the parameters that the law multiplies by. A loop computes them once, not
-// once per batch: a division costs as much as ten multiplications and shares the unit that the
-// law's own divisions and square roots wait for. The same doubles, so the same results.
+// The parameters as the law multiplies by them, with their quotients, negations and
+// differences. A loop computes them once, not once per batch: a division costs as much as ten
+// multiplications and shares the unit that the law's own divisions and square roots wait for,
+// and a negation or difference made per batch is two more instructions in a kernel that pays
+// for each one (docs/benchmarks.md, "Twenty-second session"). The same doubles, so the same
+// results.
+struct ModeConstants {
+  double minus_k, gamma, mu_static, mu_dynamic, minus_inverse_k;  // -k_X, gamma_X, mu, mu, -1/k_X (S4-S6)
+  explicit ModeConstants(const TangentialParams& p)
+      : minus_k(-p.k), gamma(p.gamma), mu_static(p.mu_static), mu_dynamic(p.mu_dynamic), minus_inverse_k(-1.0 / p.k) {}
+};
+
+struct NormalConstants {
+  bool linear;  // k1 = k2_hat: N1's plain spring
+  double k1, k2_hat_minus_k1, kc, minus_kc, gamma;
+  explicit NormalConstants(const NormalParams& p)
+      : linear(p.k1 == p.k2_hat), k1(p.k1), k2_hat_minus_k1(p.k2_hat - p.k1), kc(p.kc), minus_kc(-p.kc), gamma(p.gamma) {}
+};
+
 struct LawConstants {
   PlasticityRange range;
-  double sliding_minus_inverse_k, rolling_minus_inverse_k, torsion_minus_inverse_k;  // -1/k_X (S6)
+  NormalConstants normal;
+  ModeConstants sliding, rolling, torsion;
   explicit LawConstants(const ContactParams& p)
-      : range(p.normal),
-        sliding_minus_inverse_k(-1.0 / p.sliding.k),
-        rolling_minus_inverse_k(-1.0 / p.rolling.k),
-        torsion_minus_inverse_k(-1.0 / p.torsion.k) {}
+      : range(p.normal), normal(p.normal), sliding(p.sliding), rolling(p.rolling), torsion(p.torsion) {}
 };
 
 // Bits of a contact's status word (per pair, written by every kernel).

@@ -40,31 +40,36 @@ SWELL_INLINE T integrate_torsion(const lanes::Vec3<T>& spring, const lanes::Vec3
 template <class T>
 struct ModeLanes {
   lanes::Vec3<T> force;
+  T trial_sq;  // |force|^2 of the trial force (S4)
   decltype(T() < T()) at_limit;
 };
 
-// S4-S6 on an already integrated spring.
+// S4-S5 on an already integrated spring: the trial force, and where it breaks the static limit.
 template <class T>
-SWELL_INLINE ModeLanes<T> spring_dashpot_coulomb(lanes::Vec3<T>& spring, const lanes::Vec3<T>& velocity,
-                                    const TangentialParams& p, double minus_inverse_k, const T& coulomb_normal_force) {
-  const lanes::Vec3<T> trial = T(-p.k) * spring - T(p.gamma) * velocity;  // S4
-  const T trial_sq = lanes::dot(trial, trial);
-  const T static_limit = T(p.mu_static) * coulomb_normal_force;  // F_N >= 0: compare squares
-  const auto stick = trial_sq <= static_limit * static_limit;      // S5
+SWELL_INLINE ModeLanes<T> trial_force(const lanes::Vec3<T>& spring, const lanes::Vec3<T>& velocity,
+                                      const ModeConstants& p, const T& coulomb_normal_force) {
   ModeLanes<T> r;
-  r.force = trial;
-  r.at_limit = !stick;
-  if (lanes::none(r.at_limit)) return r;  // the whole batch sticks: S6 is not needed
-  const T limit = T(p.mu_dynamic) * coulomb_normal_force;  // S6
-  const T scale = limit / lanes::sqrt(lanes::select(stick, T(1.0), trial_sq));
-  const lanes::Vec3<T> dynamic = trial * scale;
-  r.force = lanes::select(stick, trial, dynamic);
-  const lanes::Vec3<T> cut = (dynamic + T(p.gamma) * velocity) * T(minus_inverse_k);
-  spring = lanes::select(stick, spring, cut);
+  r.force = T(p.minus_k) * spring - T(p.gamma) * velocity;  // S4
+  r.trial_sq = lanes::dot(r.force, r.force);
+  const T static_limit = T(p.mu_static) * coulomb_normal_force;  // F_N >= 0: compare squares
+  r.at_limit = !(r.trial_sq <= static_limit * static_limit);     // S5
   return r;
 }
 
-// S4-S6 for torsion, on the spring's length along n (the force is n times the result).
+// S6 on the lanes at the limit: the force cut to the dynamic limit, the spring to match.
+template <class T>
+SWELL_INLINE void coulomb_limit(ModeLanes<T>& m, lanes::Vec3<T>& spring, const lanes::Vec3<T>& velocity,
+                                const ModeConstants& p, const T& coulomb_normal_force) {
+  const auto stick = !m.at_limit;
+  const T limit = T(p.mu_dynamic) * coulomb_normal_force;
+  const T scale = limit / lanes::sqrt(lanes::select(stick, T(1.0), m.trial_sq));
+  const lanes::Vec3<T> dynamic = m.force * scale;
+  const lanes::Vec3<T> cut = (dynamic + T(p.gamma) * velocity) * T(p.minus_inverse_k);
+  m.force = lanes::select(stick, m.force, dynamic);
+  spring = lanes::select(stick, spring, cut);
+}
+
+// S4-S5 for torsion, on the spring's length along n (the force is n times the result).
 template <class T>
 struct AxialLanes {
   T force;
@@ -72,20 +77,24 @@ struct AxialLanes {
 };
 
 template <class T>
-SWELL_INLINE AxialLanes<T> axial_spring_dashpot_coulomb(T& spring, const T& spin, const TangentialParams& p,
-                                                        double minus_inverse_k, const T& coulomb_normal_force) {
-  const T trial = T(-p.k) * spring - T(p.gamma) * spin;  // S4
-  const T static_limit = T(p.mu_static) * coulomb_normal_force;
-  const auto stick = trial * trial <= static_limit * static_limit;  // S5
+SWELL_INLINE AxialLanes<T> axial_trial_force(const T& spring, const T& spin, const ModeConstants& p,
+                                             const T& coulomb_normal_force) {
   AxialLanes<T> r;
-  r.force = trial;
-  r.at_limit = !stick;
-  if (lanes::none(r.at_limit)) return r;
-  const T limit = T(p.mu_dynamic) * coulomb_normal_force;  // S6: the sign of the trial force
-  const T dynamic = lanes::select(trial < T(0.0), -limit, limit);
-  r.force = lanes::select(stick, trial, dynamic);
-  spring = lanes::select(stick, spring, (dynamic + T(p.gamma) * spin) * T(minus_inverse_k));
+  r.force = T(p.minus_k) * spring - T(p.gamma) * spin;  // S4
+  const T static_limit = T(p.mu_static) * coulomb_normal_force;
+  r.at_limit = !(r.force * r.force <= static_limit * static_limit);  // S5
   return r;
+}
+
+// S6 for torsion: the dynamic limit with the sign of the trial force.
+template <class T>
+SWELL_INLINE void axial_coulomb_limit(AxialLanes<T>& m, T& spring, const T& spin, const ModeConstants& p,
+                                      const T& coulomb_normal_force) {
+  const auto stick = !m.at_limit;
+  const T limit = T(p.mu_dynamic) * coulomb_normal_force;
+  const T dynamic = lanes::select(m.force < T(0.0), -limit, limit);
+  m.force = lanes::select(stick, m.force, dynamic);
+  spring = lanes::select(stick, spring, (dynamic + T(p.gamma) * spin) * T(p.minus_inverse_k));
 }
 
 }  // namespace swell::kernels

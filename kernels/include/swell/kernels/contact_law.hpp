@@ -50,9 +50,9 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
   T twist_length = integrate_torsion(h.torsion, n, v.spin, dt);
   AxialLanes<T> twist = axial_trial_force(twist_length, v.spin, c.torsion, coulomb);
   // S6 behind one test of all three modes: a batch whose springs all stick, the common case,
-  // runs straight on. Behind a test per mode, the compiler kept every trial force in two stack
-  // slots across each test, 21 stores and loads a batch (docs/benchmarks.md, "Twenty-second
-  // session").
+  // runs straight on. Behind a test per mode, the compiler stored each trial force in two stack
+  // slots before the test and loaded it back after: 42 accesses to 512-bit stack slots in the
+  // AVX-512 loop against 32 now (docs/benchmarks.md, "Twenty-second session").
   if (!lanes::none(lanes::either(lanes::either(slide.at_limit, roll.at_limit), twist.at_limit))) {
     if (!lanes::none(slide.at_limit)) coulomb_limit(slide, sliding, v.sliding, c.sliding, coulomb);
     if (!lanes::none(roll.at_limit)) coulomb_limit(roll, rolling, v.rolling, c.rolling, coulomb);

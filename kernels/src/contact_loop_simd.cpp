@@ -326,7 +326,8 @@ void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, co
   // The law's constants are read through a pointer the compiler cannot trace, so that it reads
   // each from memory into the instruction that uses it (an embedded broadcast), batch by batch.
   // Seen as the loop's own, they were broadcast once into vector registers, which the law
-  // needs: 18 more spills and reloads a batch, and the kernel 2% slower.
+  // needs: 18 more accesses to stack slots in the AVX-512 loop, and the kernel about 2% slower
+  // (docs/benchmarks.md, "Twenty-second session").
   const LawConstants law(params);
   const LawConstants* opaque = &law;
   __asm__("" : "+r"(opaque));

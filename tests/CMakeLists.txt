@@ -43,6 +43,8 @@ swell_test(test_threads physics THREADED test_threads.cpp)
 swell_test(test_fit unit test_fit.cpp)
 target_link_libraries(test_fit PRIVATE swell_fit)
 swell_test(test_sweep unit test_sweep.cpp)
+# The rule for the number of cases at once is a header of the command line tool.
+target_include_directories(test_sweep PRIVATE ${PROJECT_SOURCE_DIR}/tools/swell)
 add_subdirectory(fuzz)
 swell_test(test_fuzz_regressions unit test_fuzz_regressions.cpp)
 target_link_libraries(test_fuzz_regressions PRIVATE swell_fuzz_config_input swell_fuzz_checkpoint_input)

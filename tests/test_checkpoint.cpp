@@ -159,12 +159,16 @@ TEST(Checkpoint, StateRoundTripIsBitwise) {
   swell::CheckpointRun info = run_info("out.h5");
   info.runner.samples = 3;
   info.runner.next_sample = sim.time() + 1.0;
+  info.runner.wall_seconds = 2.5;
+  info.runner.cpu_seconds = 1.25;
   swell::write_checkpoint(path, sim, info);
   EXPECT_FALSE(fs::exists(path + ".tmp")) << "the temporary file is renamed, not left behind";
   const swell::Checkpoint c = swell::read_checkpoint(path);
   expect_same_state(sim.export_state(), c.state);
   EXPECT_EQ(c.run.overrides, kCase);
   EXPECT_EQ(c.run.runner.samples, 3);
+  EXPECT_EQ(c.run.runner.wall_seconds, 2.5);
+  EXPECT_EQ(c.run.runner.cpu_seconds, 1.25);
   EXPECT_EQ(c.version, swell::kVersion);
   // The restored simulation and the original take the same next steps, bitwise.
   swell::Simulation restored = swell::restore_simulation(c);
@@ -183,12 +187,17 @@ TEST(Checkpoint, WithoutTheNeighbourListTheRunContinuesBitwise) {
   swell::CheckpointRun info = run_info("out.h5");
   info.runner.samples = 1;
   info.runner.next_sample = sim.time() + 1.0;
+  info.runner.cpu_seconds = 1.25;
   swell::write_checkpoint(path, sim, info);
   {
     swell::h5::Handle f = swell::h5::open_file_rw(path);
     ASSERT_GE(H5Ldelete(f.get(), "neighbor_list", H5P_DEFAULT), 0);
+    // nor the runner's processor time: counted from the resumed process on
+    swell::h5::Handle runner = swell::h5::open_group(f.get(), "runner");
+    ASSERT_GE(H5Adelete(runner.get(), "cpu_seconds"), 0);
   }
   const swell::Checkpoint c = swell::read_checkpoint(path);
+  EXPECT_EQ(c.run.runner.cpu_seconds, 0.0);
   expect_same_list(c.state.neighbors, c.state.pairs);
   swell::Simulation restored = swell::restore_simulation(c);
   const std::int64_t builds = restored.neighbor_list_builds();
@@ -225,8 +234,22 @@ TEST(Checkpoint, SplitRunEqualsUninterruptedRunBitwise) {
   swell_test::expect_same_run(whole, split);  // checkpoints do not perturb the run
   const swell::Checkpoint c = swell::read_checkpoint(kept);
   EXPECT_EQ(c.state.phase, swell::Phase::Growth);
-  ASSERT_EQ(resume_in_place(kept).status, "completed");
+  // One thread: the processor time counted so far is at most the wall time (the clocks' 1 ms
+  // of slack aside), and is not nothing after eight checkpoints of stepping.
+  EXPECT_GT(c.run.runner.cpu_seconds, 0.0);
+  EXPECT_LE(c.run.runner.cpu_seconds, c.run.runner.wall_seconds + 1e-3);
+  const swell::RunResult resumed = resume_in_place(kept);
+  ASSERT_EQ(resumed.status, "completed");
   swell_test::expect_same_run(whole, split);
+  // Both times go on from the checkpoint's, into the file's summary.
+  EXPECT_GT(resumed.cpu_seconds, c.run.runner.cpu_seconds);
+  EXPECT_GT(resumed.wall_seconds, c.run.runner.wall_seconds);
+  {
+    swell::h5::Handle f = swell::h5::open_file(split);
+    swell::h5::Handle summary = swell::h5::open_group(f.get(), "summary");
+    EXPECT_EQ(swell::h5::read_attribute_double(summary.get(), "cpu_time"), resumed.cpu_seconds);
+    EXPECT_EQ(swell::h5::read_attribute_double(summary.get(), "wall_time"), resumed.wall_seconds);
+  }
   // The part after the checkpoint exercised every kind of contact.
   swell::h5::Handle f = swell::h5::open_file(whole);
   const auto time = swell::h5::read_dataset_double(f.get(), "series/time");

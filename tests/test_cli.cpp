@@ -49,7 +49,7 @@ TEST(Cli, RunWritesFileAndPrintsSummary) {
   fs::remove(out);
   const Outcome r = run_swell({"run", cfg, "-o", out, "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* key : {"status      completed", "nu          0.070000", "steps", "wall time", "Z*"})
+  for (const char* key : {"status      completed", "nu          0.070000", "steps", "wall time", "cpu time", "Z*"})
     EXPECT_THAT(r.out, HasSubstr(key));
   EXPECT_TRUE(fs::exists(out));
   const Outcome info = run_swell({"info", out});

@@ -3,6 +3,7 @@
 // refuses a bad sweep before starting anything.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,6 +16,7 @@
 
 #include "swell/engine/hdf5_file.hpp"
 #include "swell_process.hpp"
+#include "sweep_jobs.hpp"
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
@@ -92,6 +94,45 @@ TEST(Sweep, RunsEveryCaseAndSkipsCompleteOnesOnRerun) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("3 cases, 1 run now"));
   EXPECT_EQ(status_of(out / "sliding.mu_2.h5"), "completed");
+}
+
+// Without -j: one case per core, unless the last round would leave cores idle; then the fewest
+// more at once that avoid it.
+TEST(SweepJobs, EveryRoundKeepsEveryCoreBusy) {
+  using swell::cli::balanced_jobs;
+  EXPECT_EQ(balanced_jobs(11, 2), 3);  // the study: 3, 3, 3, 2 (at -j 2 the 11th runs alone)
+  EXPECT_EQ(balanced_jobs(12, 2), 2);  // six rounds of two
+  EXPECT_EQ(balanced_jobs(13, 2), 5);  // 5, 5, 3 (at 3 and 4 a last case would run alone)
+  EXPECT_EQ(balanced_jobs(9, 4), 5);   // 5 and 4, not 4, 4 and a last case alone on 4 cores
+  EXPECT_EQ(balanced_jobs(6, 4), 6);   // all at once rather than 4 and then 2 on 4 cores
+  EXPECT_EQ(balanced_jobs(3, 8), 3);   // fewer cases than cores: one each
+  EXPECT_EQ(balanced_jobs(0, 2), 1);
+  EXPECT_EQ(balanced_jobs(7, 1), 1);   // one core: one at a time
+  for (std::size_t cases = 1; cases <= 40; ++cases)
+    for (int cores = 1; cores <= 8; ++cores) {
+      const std::size_t j = static_cast<std::size_t>(balanced_jobs(cases, cores)), last = cases % j;
+      EXPECT_TRUE(last == 0 || last >= static_cast<std::size_t>(std::min<std::size_t>(cores, cases)))
+          << cases << " cases, " << cores << " cores, -j " << j;
+      EXPECT_LE(j, std::max<std::size_t>(cases, 1));
+      if (cases >= static_cast<std::size_t>(cores)) {
+        EXPECT_GE(j, static_cast<std::size_t>(cores));
+      }
+    }
+}
+
+// The sweep says how many cases it runs at once, chosen as above for the cores it may use.
+TEST(Sweep, WithoutJobsItRunsTheBalancedNumberAtOnce) {
+  const fs::path dir = test_dir("sweep_jobs");
+  write(dir / "sweep.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.1, 0.2, 0.3]\n");
+  cpu_set_t set;
+  ASSERT_EQ(sched_getaffinity(0, sizeof(set), &set), 0);
+  const int cores = CPU_COUNT(&set);
+  const Outcome r =
+      swell::testing::run_swell_in(scratch(), {"sweep", (dir / "sweep.toml").string(), "-o", (dir / "out").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("3 cases to run, " + std::to_string(swell::cli::balanced_jobs(3, cores)) +
+                                   " at a time on " + std::to_string(cores) + " core"));
+  EXPECT_THAT(r.out, HasSubstr("3 cases, 3 run now"));
 }
 
 // A changed base file changes every case's config: none of the old outputs counts as done.

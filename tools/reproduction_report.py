@@ -42,6 +42,8 @@ def load(path, parameter):
             "phi_f": float(f["parameters"]["normal"].attrs["phi_f"]),
             "run_id": f.attrs["run_id"],  # shared by a run's copies (swell sweep copies a shared case)
             "wall": float(f["summary"].attrs["wall_time"]),
+            # processor time; absent from files of builds before it was recorded
+            "cpu": float(f["summary"].attrs["cpu_time"]) if "cpu_time" in f["summary"].attrs else float("nan"),
             "steps": int(f["summary"].attrs["steps"]),
             "final_p": float(f["summary"].attrs["pressure"]),
             "final_z": float(f["summary"].attrs["coordination"]),
@@ -169,6 +171,7 @@ def main():
     ap.add_argument("--figures", required=True)
     ap.add_argument("--report", required=True)
     ap.add_argument("--wall-time", type=float, default=float("nan"), help="seconds the whole reproduction took")
+    ap.add_argument("--sweep-log", default="", help="what swell sweep printed (its line 'N at a time on P cores')")
     ap.add_argument("--fit-tool", default=os.path.join(os.path.dirname(__file__), "..", "build", "tools", "swell-fit"))
     ap.add_argument("--notes", default="", help="a Markdown file with the discussion, appended verbatim")
     ARGS = ap.parse_args()
@@ -178,14 +181,26 @@ def main():
                           ARGS.figures, ARGS.fit_tool)
     runs = list({r["run_id"]: r for r in fr + rr}.values())  # a case in both sweeps ran once
     copies = len(fr) + len(rr) - len(runs)
-    cpu = sum(r["wall"] for r in runs)
+    wall = sum(r["wall"] for r in runs)
+    cpu = [r["cpu"] for r in runs]
+    pool = ""
+    if ARGS.sweep_log and os.path.exists(ARGS.sweep_log):
+        for line in open(ARGS.sweep_log):
+            if " at a time on " in line:
+                pool = line.split(": ", 1)[1].strip().split(", ", 1)[1]  # "3 at a time on 2 cores"
+    if all(np.isfinite(cpu)) and runs:
+        times = (f"The {len(runs)} runs took {sum(cpu):.0f} s of processor time ({min(cpu):.1f}-{max(cpu):.1f} s "
+                 f"each, one thread each; {sum(r['steps'] for r in runs)} steps); their wall times add up to "
+                 f"{wall:.0f} s" + (f" (the sweep ran {pool}, sharing the cores)" if pool else ""))
+    else:
+        times = (f"The {len(runs)} runs' own wall times add up to {wall:.0f} s "
+                 f"({sum(r['steps'] for r in runs)} steps" + (f"; the sweep ran {pool}" if pool else "") + ")")
     text = ["# Reproduction of the swelling study", "",
             "Made by `tools/reproduce.sh`: both sweeps (`examples/sweep_friction.toml`, `examples/sweep_rolling.toml`), "
             "the fit of every run (`swell-fit`), every figure (`tools/plot_sweep.py`) and this report "
             "(`tools/reproduction_report.py`).", "",
             f"Wall time of this invocation of `tools/reproduce.sh`: **{ARGS.wall_time:.0f} s** (runs whose complete "
-            f"output existed were skipped). The {len(runs)} runs' own wall times add up to {cpu:.0f} s "
-            f"({sum(r['steps'] for r in runs)} steps; each run on one core, cases two at a time on two cores)" +
+            f"output existed were skipped). " + times +
             (f"; {copies} output{'s are copies' if copies > 1 else ' is a copy'} of the same case in the other sweep"
              if copies else "") + ".", "",
             friction, rolling]

@@ -158,6 +158,7 @@ void write_contents(const std::string& path, const SimulationState& s, const Con
     h5::write_attribute(g.get(), "samples", static_cast<std::int64_t>(run.runner.samples));
     h5::write_attribute(g.get(), "next_checkpoint", run.runner.next_checkpoint);
     h5::write_attribute(g.get(), "wall_seconds", run.runner.wall_seconds);
+    h5::write_attribute(g.get(), "cpu_seconds", run.runner.cpu_seconds);
     h5::write_attribute(g.get(), "checkpoint_interval", run.checkpoint_interval);
     h5::write_attribute_fixed(g.get(), "output_path", run.output_path);
     h5::write_attribute_fixed(g.get(), "output_run_id", run.output_run_id);
@@ -394,11 +395,13 @@ Checkpoint Reader::read() const {
     run.runner.samples = attr_int(h, "runner", "samples");
     run.runner.next_checkpoint = attr_double(h, "runner", "next_checkpoint");
     run.runner.wall_seconds = attr_double(h, "runner", "wall_seconds");
+    // Checkpoints written before cpu_seconds existed continue with the time counted from here.
+    run.runner.cpu_seconds = h5::has_attribute(h, "cpu_seconds") ? attr_double(h, "runner", "cpu_seconds") : 0.0;
     run.checkpoint_interval = attr_double(h, "runner", "checkpoint_interval");
     run.output_path = attr_string(h, "runner", "output_path");
     run.output_run_id = attr_string(h, "runner", "output_run_id");
     run.output_first_sample = attr_int(h, "runner", "output_first_sample");
-    require(run.runner.samples >= 1 && run.runner.next_sample > s.time && run.runner.wall_seconds >= 0.0 &&
+    require(run.runner.samples >= 1 && run.runner.next_sample > s.time && run.runner.wall_seconds >= 0.0 && run.runner.cpu_seconds >= 0.0 &&
                 run.checkpoint_interval > 0.0 && run.output_first_sample >= 0 &&
                 run.output_first_sample <= run.runner.samples,
             "/runner: sampling state out of range");

@@ -213,7 +213,7 @@ void RunOutput::append(const Sample& s) {
 }
 
 void RunOutput::finish(const Simulation& sim, const Sample& last, const std::string& status,
-                       const std::string& message, double wall_seconds) {
+                       const std::string& message, double wall_seconds, double cpu_seconds) {
   const hid_t f = impl_->file.get();
   const Particles& p = sim.particles();
   const std::size_t n = p.size();
@@ -291,6 +291,7 @@ void RunOutput::finish(const Simulation& sim, const Sample& last, const std::str
     h5::write_attribute(s.get(), "steps", static_cast<std::int64_t>(sim.step_count()));
     h5::write_attribute(s.get(), "time", sim.time());
     h5::write_attribute(s.get(), "wall_time", wall_seconds);
+    h5::write_attribute(s.get(), "cpu_time", cpu_seconds);
     h5::write_attribute(s.get(), "samples", static_cast<std::int64_t>(samples_));
     h5::write_attribute(s.get(), "pair_list_builds", static_cast<std::int64_t>(sim.pair_list_builds()));
     h5::write_attribute(s.get(), "neighbor_list_builds", static_cast<std::int64_t>(sim.neighbor_list_builds()));

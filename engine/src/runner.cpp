@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <time.h>
 
 #include "swell/engine/run_output.hpp"
 #include "swell/engine/simulation.hpp"
@@ -17,6 +18,13 @@ class CheckpointWriteError : public std::runtime_error {
 };
 // Steps between looks at the wall clock for a progress line.
 constexpr std::int64_t kProgressSteps = 256;
+// This process's processor time, all threads (a run sharing its core with other runs takes
+// longer in wall time, not in this).
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 }  // namespace
 
 double estimated_steps_left(const Simulation& sim) {
@@ -49,6 +57,8 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
   auto wall = [&] { return std::chrono::duration<double>(clock::now() - start).count(); };
+  const double cpu_start = process_cpu_seconds();
+  auto cpu = [&] { return process_cpu_seconds() - cpu_start; };
   RunResult result;
   const double interval = sim.config().output.interval;
   const double checkpoint_interval = options.on_checkpoint ? options.checkpoint_interval : 0.0;
@@ -67,9 +77,10 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
     state.next_sample = sim.time() + interval;
     state.next_checkpoint = sim.time() + checkpoint_interval;
   }
-  const double wall_before = state.wall_seconds;
+  const double wall_before = state.wall_seconds, cpu_before = state.cpu_seconds;
   auto checkpoint = [&] {
     state.wall_seconds = wall_before + wall();
+    state.cpu_seconds = cpu_before + cpu();
     options.on_checkpoint(sim, state);
   };
   double next_progress = options.progress_interval;
@@ -130,7 +141,9 @@ RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options) {
     result.checkpoint_failed = true;
   }
   result.wall_seconds = wall_before + wall();
-  if (output) output->finish(sim, result.last, result.status, result.message, result.wall_seconds);
+  result.cpu_seconds = cpu_before + cpu();
+  if (output)
+    output->finish(sim, result.last, result.status, result.message, result.wall_seconds, result.cpu_seconds);
   return result;
 }
 

@@ -57,7 +57,11 @@ int main(int argc, char** argv) {
                         "sweep files (TOML: base, parameter, values, set); the cases of all run in one pool, and a "
                         "case with the same config as another is run once and its output copied")
       ->required();
-  sweep_cmd->add_option("-j,--jobs", sweep.jobs, "cases run at once (default: one per core)")->check(CLI::PositiveNumber);
+  sweep_cmd
+      ->add_option("-j,--jobs", sweep.jobs,
+                   "cases run at once (default: one per core, or a few more where that keeps every core busy to "
+                   "the end)")
+      ->check(CLI::PositiveNumber);
   sweep_cmd->add_option("-o,--output-dir", sweep.output_dir,
                         "directory of the case files (default: out/SWEEP stem); with several sweep files, each "
                         "writes into DIR/SWEEP stem (default DIR: out)");

@@ -48,6 +48,7 @@ int drive(Simulation& sim, RunOutput& output, Session& session, const RunnerStat
                                 "steps       {}\n"
                                 "time        {:.6g} us\n"
                                 "wall time   {:.2f} s ({:.3g} steps/s)\n"
+                                "cpu time    {:.2f} s\n"
                                 "nu          {:.6f}\n"
                                 "e           {:.6f}\n"
                                 "p           {:.6g} (1e8 Pa)\n"
@@ -56,6 +57,7 @@ int drive(Simulation& sim, RunOutput& output, Session& session, const RunnerStat
                                 "Z*          {:.4f}\n",
                                 result.status, session.output_path, s.step, s.time, result.wall_seconds,
                                 static_cast<double>(s.step) / std::max(result.wall_seconds, 1e-9),
+                                result.cpu_seconds,
                                 s.volume_fraction, s.void_ratio, s.pressure, s.pressure_dimensionless,
                                 s.coordination, s.coordination_nonrattler)
                         .c_str());

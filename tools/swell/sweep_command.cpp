@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -21,6 +22,7 @@
 #include "swell/engine/config.hpp"
 #include "swell/engine/hdf5_file.hpp"
 #include "swell/engine/memory_estimate.hpp"
+#include "sweep_jobs.hpp"
 
 extern char** environ;
 
@@ -62,6 +64,13 @@ void copy_output(const fs::path& from, const fs::path& to, const fs::path& log) 
   fs::copy_file(from, part, fs::copy_options::overwrite_existing);
   fs::rename(part, to);
   std::ofstream(log) << "not run: the same config and kernel as " << from.string() << ", whose output was copied\n";
+}
+
+// The cores this process may run on (taskset and cpusets count), at least 1.
+int usable_cores() {
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof(set), &set) == 0 && CPU_COUNT(&set) > 0) return CPU_COUNT(&set);
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 // The last progress line of a case's log, shortened for the sweep's status display.
@@ -196,7 +205,6 @@ int sweep_command(const SweepArgs& args) {
   }
   for (const auto& d : dirs) fs::create_directories(d);
   const std::string self = fs::read_symlink("/proc/self/exe").string();
-  const int jobs = args.jobs > 0 ? args.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<Job> all;
   for (std::size_t s = 0; s < plans.size(); ++s)
     for (std::size_t k = 0; k < plans[s].cases.size(); ++k) {
@@ -211,20 +219,36 @@ int sweep_command(const SweepArgs& args) {
       std::fprintf(stderr, "swell sweep: %s done already (%s), skipped\n", all[k].label.c_str(), all[k].file.c_str());
     if (all[k].action == Job::Action::Run) todo.push_back(k);
   }
-  // The cases run `jobs` at a time: the largest `jobs` of them must fit together.
+  // The cases run `jobs` at a time: the largest `jobs` of them must fit together. Without -j,
+  // one per core, or a few more where that keeps every core busy to the end (sweep_jobs.hpp)
+  // and they fit.
+  const int cores = usable_cores();
+  int jobs = args.jobs;
   try {
     std::vector<double> sizes;
     for (const auto k : todo) sizes.push_back(plans[all[k].sweep].cases[all[k].index].estimated_bytes);
     std::sort(sizes.rbegin(), sizes.rend());
-    double together = 0;
-    for (std::size_t k = 0; k < sizes.size() && k < static_cast<std::size_t>(jobs); ++k) together += sizes[k];
-    if (const auto limit = available_memory())
-      check_memory(together, *limit, fmt::format("sweep {}: {} cases at once (-j {})", fmt::join(args.sweeps, ", "),
-                                                 std::min<std::size_t>(sizes.size(), jobs), jobs));
+    auto together = [&](int j) {
+      double bytes = 0;
+      for (std::size_t k = 0; k < sizes.size() && k < static_cast<std::size_t>(j); ++k) bytes += sizes[k];
+      return bytes;
+    };
+    const auto limit = available_memory();
+    if (jobs == 0) {
+      jobs = balanced_jobs(todo.size(), cores);
+      if (jobs > cores && limit && together(jobs) > limit->bytes) jobs = cores;
+    }
+    if (limit)
+      check_memory(together(jobs), *limit, fmt::format("sweep {}: {} cases at once (-j {})", fmt::join(args.sweeps, ", "),
+                                                       std::min<std::size_t>(sizes.size(), jobs), jobs));
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "swell: %s\n", e.what());
     return 2;
   }
+  if (!args.quiet && !todo.empty())
+    std::fprintf(stderr, "swell sweep: %zu case%s to run, %d at a time on %d core%s\n", todo.size(),
+                 todo.size() > 1 ? "s" : "", std::min<int>(jobs, static_cast<int>(todo.size())), cores,
+                 cores > 1 ? "s" : "");
   // Gives the copies of `source` its output (a copy that cannot be written counts as failed).
   auto copy_from = [&](std::size_t source) {
     for (auto& j : all) {

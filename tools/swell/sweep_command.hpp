@@ -8,7 +8,7 @@ struct SweepArgs {
   std::vector<std::string> sweeps;  // sweep files, whose cases run in one pool
   std::string output_dir;           // one sweep: its directory; several: each in DIR/STEM (default out)
   std::vector<std::string> overrides;  // applied to every case, after the sweep's own
-  int jobs = 0;                        // parallel cases; 0: one per core
+  int jobs = 0;                        // parallel cases; 0: balanced_jobs (sweep_jobs.hpp)
   bool force = false, quiet = false;
   std::string kernel = "simd";
 };

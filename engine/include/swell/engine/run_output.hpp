@@ -50,7 +50,7 @@ class RunOutput {
   void append(const Sample& sample);
   // status: "completed", "interrupted" or "failed"; writes /final and /summary and closes.
   void finish(const Simulation& sim, const Sample& last, const std::string& status, const std::string& message,
-              double wall_seconds);
+              double wall_seconds, double cpu_seconds);
   std::size_t samples() const { return samples_; }
   // A random identifier written when the file is created, so that a checkpoint can tell its
   // run's file from another file at the same path.

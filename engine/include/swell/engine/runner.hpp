@@ -28,6 +28,8 @@ struct RunnerState {
   std::int64_t samples = 0;      // regular samples recorded so far (not the extra one at a signal)
   double next_checkpoint = 0.0;  // time of the next periodic checkpoint
   double wall_seconds = 0.0;     // wall time of the run so far, over every process that ran it
+  double cpu_seconds = 0.0;      // processor time of the same (all threads; less than the wall
+                                 // time when the run shared its core with others)
 };
 
 struct RunOptions {
@@ -54,12 +56,13 @@ struct RunResult {
   bool checkpoint_failed = false;  // failed because a checkpoint could not be written
   Sample last;
   double wall_seconds = 0.0;
+  double cpu_seconds = 0.0;
 };
 
 // Runs to completion. `output` may be null (no file). Numerical errors are caught and reported
 // as status "failed" after the file is finished.
 RunResult run(Simulation& sim, RunOutput* output, const RunOptions& options = {});
-// wall_seconds of the result counts RunOptions::resume's wall_seconds too.
+// wall_seconds and cpu_seconds of the result count RunOptions::resume's too.
 
 // Estimated number of steps until the protocol ends (for progress reports).
 double estimated_steps_left(const Simulation& sim);

@@ -135,6 +135,25 @@ TEST(Sweep, WithoutJobsItRunsTheBalancedNumberAtOnce) {
   EXPECT_THAT(r.out, HasSubstr("3 cases, 3 run now"));
 }
 
+// More cases at once than cores only when they fit in memory together; else one per core.
+TEST(Sweep, WithoutJobsItRunsOnePerCoreWhenMoreDoNotFit) {
+  cpu_set_t set;
+  ASSERT_EQ(sched_getaffinity(0, sizeof(set), &set), 0);
+  const int cores = CPU_COUNT(&set);
+  if (cores < 2 || cores > 16) GTEST_SKIP() << cores << " cores: one per core is balanced, or too many cases";
+  const fs::path dir = test_dir("sweep_jobs_memory");
+  std::string values;
+  for (int k = 0; k <= cores; ++k) values += (k ? ", " : "") + std::to_string(0.1 * (k + 1));
+  write(dir / "sweep.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [" + values + "]\n");
+  ASSERT_EQ(swell::cli::balanced_jobs(static_cast<std::size_t>(cores) + 1, cores), cores + 1);
+  // A tiny case needs a little over 64 MiB by the estimate: `cores` of them fit, one more does not.
+  const std::string limit = "SWELL_MEMORY_LIMIT=" + std::to_string(64 * cores + 32) + "M ";
+  const Outcome r = swell::testing::run_swell_in(
+      scratch(), {"sweep", (dir / "sweep.toml").string(), "-o", (dir / "out").string()}, limit);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr(std::to_string(cores + 1) + " cases to run, " + std::to_string(cores) + " at a time"));
+}
+
 // A changed base file changes every case's config: none of the old outputs counts as done.
 TEST(Sweep, CasesRunAgainWhenTheBaseConfigChanged) {
   const fs::path dir = test_dir("sweep_changed");

@@ -401,8 +401,8 @@ Checkpoint Reader::read() const {
     run.output_path = attr_string(h, "runner", "output_path");
     run.output_run_id = attr_string(h, "runner", "output_run_id");
     run.output_first_sample = attr_int(h, "runner", "output_first_sample");
-    require(run.runner.samples >= 1 && run.runner.next_sample > s.time && run.runner.wall_seconds >= 0.0 && run.runner.cpu_seconds >= 0.0 &&
-                run.checkpoint_interval > 0.0 && run.output_first_sample >= 0 &&
+    require(run.runner.samples >= 1 && run.runner.next_sample > s.time && run.runner.wall_seconds >= 0.0 &&
+                run.runner.cpu_seconds >= 0.0 && run.checkpoint_interval > 0.0 && run.output_first_sample >= 0 &&
                 run.output_first_sample <= run.runner.samples,
             "/runner: sampling state out of range");
   }

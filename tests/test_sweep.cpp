@@ -47,6 +47,13 @@ std::string status_of(const fs::path& file) {
 
 void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
+// The cores the sweep sees: those this process (and so its child) may run on.
+int affinity_cores() {
+  cpu_set_t set;
+  EXPECT_EQ(sched_getaffinity(0, sizeof(set), &set), 0);
+  return CPU_COUNT(&set);
+}
+
 const char* kTiny =
     "[system]\nn_per_side = 3\nbox_length = 0.00625\n[growth]\ntarget_volume_fraction = 0.07\n"
     "[output]\ninterval = 0.002\n";
@@ -124,9 +131,7 @@ TEST(SweepJobs, EveryRoundKeepsEveryCoreBusy) {
 TEST(Sweep, WithoutJobsItRunsTheBalancedNumberAtOnce) {
   const fs::path dir = test_dir("sweep_jobs");
   write(dir / "sweep.toml", "base = \"tiny.toml\"\nparameter = \"sliding.mu\"\nvalues = [0.1, 0.2, 0.3]\n");
-  cpu_set_t set;
-  ASSERT_EQ(sched_getaffinity(0, sizeof(set), &set), 0);
-  const int cores = CPU_COUNT(&set);
+  const int cores = affinity_cores();
   const Outcome r =
       swell::testing::run_swell_in(scratch(), {"sweep", (dir / "sweep.toml").string(), "-o", (dir / "out").string()});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -137,9 +142,7 @@ TEST(Sweep, WithoutJobsItRunsTheBalancedNumberAtOnce) {
 
 // More cases at once than cores only when they fit in memory together; else one per core.
 TEST(Sweep, WithoutJobsItRunsOnePerCoreWhenMoreDoNotFit) {
-  cpu_set_t set;
-  ASSERT_EQ(sched_getaffinity(0, sizeof(set), &set), 0);
-  const int cores = CPU_COUNT(&set);
+  const int cores = affinity_cores();
   if (cores < 2 || cores > 16) GTEST_SKIP() << cores << " cores: one per core is balanced, or too many cases";
   const fs::path dir = test_dir("sweep_jobs_memory");
   std::string values;

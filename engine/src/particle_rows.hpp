@@ -119,9 +119,9 @@ inline __m512d joined(__m256d a, __m256d b) { return __builtin_shufflevector(a, 
 
 // rows_first_half_avx2 with one particle a 512-bit vector: [vx vy vz wx wy wz im ii] is one
 // unaligned load (rows are 12 doubles), and the force row [fx fy fz tx ty tz 0 0] another, so
-// that the kick, the owed kick and the new inverses are one multiplication or addition each. Lanes 6 and 7 of the
-// forces are zero, so the kick's product there is zero and leaves im and ii as they are; the
-// new forces are written with those lanes masked to zero. Every lane does what it does in
+// that the kick, the owed kick and the new inverses are one multiplication or addition each.
+// Lanes 6 and 7 of the forces are zero, so the kick's product there is zero and leaves im and ii
+// as they are; the new forces are written with those lanes masked to zero. Every lane does what it does in
 // rows_first_half_avx2, so the rows get the same bits (ParticleRows tests); the speeds of two
 // particles are summed in one vector, in the arrays' order (vx vx + vy vy) + vz vz. On a core
 // with full-width 512-bit units (Zen 5) this is 1.31-1.33 times as fast as the two-particle

@@ -2,7 +2,7 @@
 
 #include <fmt/format.h>
 #include <fcntl.h>
-#include <sched.h>
+#include <omp.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -64,13 +64,6 @@ void copy_output(const fs::path& from, const fs::path& to, const fs::path& log) 
   fs::copy_file(from, part, fs::copy_options::overwrite_existing);
   fs::rename(part, to);
   std::ofstream(log) << "not run: the same config and kernel as " << from.string() << ", whose output was copied\n";
-}
-
-// The cores this process may run on (taskset and cpusets count), at least 1.
-int usable_cores() {
-  cpu_set_t set;
-  if (sched_getaffinity(0, sizeof(set), &set) == 0 && CPU_COUNT(&set) > 0) return CPU_COUNT(&set);
-  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 // The last progress line of a case's log, shortened for the sweep's status display.
@@ -222,7 +215,7 @@ int sweep_command(const SweepArgs& args) {
   // The cases run `jobs` at a time: the largest `jobs` of them must fit together. Without -j,
   // one per core, or a few more where that keeps every core busy to the end (sweep_jobs.hpp)
   // and they fit.
-  const int cores = usable_cores();
+  const int cores = omp_get_num_procs();  // as `swell run --threads`: the cores this process may use
   int jobs = args.jobs;
   try {
     std::vector<double> sizes;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "swell/engine/config.hpp"
@@ -85,6 +86,18 @@ Arrays random_contacts(std::size_t m, const ContactParams& p, unsigned seed) {
     // Springs from tiny (sticking) to large (at the Coulomb limit).
     const double spring = std::pow(10.0, -9 + 5 * u(rng));
     for (int c = 1; c < 10; ++c) a.h[static_cast<std::size_t>(c)][k] = spring * sym();
+    // Every third pair's sliding and rolling springs lie near the tangent plane, as a step
+    // leaves them, tilted out of it so that e = (n . xi)^2 / |xi|^2 spans 1e-14 to 1e-4: both
+    // sides of the bound (1e-6) below which S1 takes its series form instead of the exact one.
+    if (k % 3 == 0)
+      for (std::size_t c : {1, 4}) {
+        double s[3] = {a.h[c][k], a.h[c + 1][k], a.h[c + 2][k]};
+        const double along = (s[0] * n[0] + s[1] * n[1] + s[2] * n[2]) / (nn * nn);
+        for (int e = 0; e < 3; ++e) s[e] -= along * n[static_cast<std::size_t>(e)];
+        const double length = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+        const double tilt = length * std::pow(10.0, -7 + 5 * u(rng)) / nn;
+        for (int e = 0; e < 3; ++e) a.h[c + static_cast<std::size_t>(e)][k] = s[e] + tilt * n[static_cast<std::size_t>(e)];
+      }
   }
   return a;
 }
@@ -133,9 +146,30 @@ ContactParams paper_params() {
   return p;
 }
 
+// How many touching pairs' sliding springs S1 rotates by its series (e <= 1e-6) and how many
+// by the exact form, from the pairs' normals in the box of side 1.
+std::pair<int, int> rotation_forms(const Arrays& a, std::size_t m) {
+  int series = 0, exact = 0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto i = static_cast<std::size_t>(a.i[k]), j = static_cast<std::size_t>(a.j[k]);
+    double b[3] = {a.x[i] - a.x[j], a.y[i] - a.y[j], a.z[i] - a.z[j]};
+    for (double& c : b) c -= std::nearbyint(c);
+    const double d = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    const double s = (b[0] * a.h[1][k] + b[1] * a.h[2][k] + b[2] * a.h[3][k]) / d;
+    const double length = a.h[1][k] * a.h[1][k] + a.h[2][k] * a.h[2][k] + a.h[3][k] * a.h[3][k];
+    if (d >= a.r[i] + a.r[j] || length == 0) continue;
+    (s * s / length <= 1e-6 ? series : exact) += 1;
+  }
+  return {series, exact};
+}
+
 void compare_arch(SimdArch arch, const ContactParams& p, std::size_t m) {
   Arrays ref = random_contacts(m, p, 42);
   Arrays simd = ref;
+  // Both forms of S1 are compared; the series on many pairs near its bound.
+  const auto [series, exact] = rotation_forms(ref, m);
+  EXPECT_GT(series, static_cast<int>(m) / 20);
+  EXPECT_GT(exact, static_cast<int>(m) / 20);
   const double dt = 4.5e-6;
   reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, m, 1.0, p, dt);
   contact_loop_simd(arch, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, m, 1.0, p, dt);

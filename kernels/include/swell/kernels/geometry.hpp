@@ -20,16 +20,16 @@ struct Geometry {
 template <class T>
 SWELL_INLINE Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T& radius_i, const T& radius_j, Lever lever) {
   Geometry<T> g;
-  // A division costs as much as ten multiplications: one reciprocal of d (a_i + a_j) a_i a_j
-  // gives 1/d for the normal, d_ij = 2 a_i a_j / (a_i + a_j) and its inverse, each within a few
-  // ulp of its own division. Halving is by multiplication (exact).
+  // d_ij = 2 a_i a_j / (a_i + a_j) and its inverse from one reciprocal of the radii alone, so
+  // that they (and the normal law's stiffness, which needs them) do not wait for the distance;
+  // the normal from the reciprocal of the distance. Halving is by multiplication (exact).
   const T sum = radius_i + radius_j, product = radius_i * radius_j;
+  const T radii = T(1.0) / (sum * product);
+  g.d_ij = T(2.0) * product * (product * radii);
+  g.inverse_d_ij = T(0.5) * sum * (sum * radii);
   g.distance = lanes::norm(branch);
   g.overlap = sum - g.distance;
-  const T reciprocal = T(1.0) / (g.distance * sum * product);
-  g.normal = branch * (sum * product * reciprocal);
-  g.d_ij = T(2.0) * product * (g.distance * product * reciprocal);
-  g.inverse_d_ij = T(0.5) * sum * (g.distance * sum * reciprocal);
+  g.normal = branch * (T(1.0) / g.distance);
   g.lever_i = radius_i - g.overlap * T(0.5);
   g.lever_j = radius_j - g.overlap * T(0.5);
   g.lever = lever == Lever::EffectiveDiameter ? g.d_ij : g.d_ij * T(0.5);

@@ -14,11 +14,23 @@ SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& inverse_d_ij
   if (p.linear) {
     f_el = T(p.k1) * delta;  // N1: plain linear spring
   } else {
-    const T delta_star = T(range.star) * d_ij;                                                        // N1
-    max_overlap = lanes::select(delta > max_overlap, lanes::min(delta, delta_star), max_overlap);     // N2
-    const T k2 = T(p.k1) + T(p.k2_hat_minus_k1) * (max_overlap * inverse_d_ij * T(range.inverse_star));         // N3
-    const T delta0 = (T(1.0) - T(p.k1) / k2) * max_overlap;                                          // N4
-    f_el = k2 * (delta - delta0);                                                                    // N5
+    // N5 is one expression, but which line it is follows from N2: the un/reloading line of the
+    // stored delta_max while delta does not pass it, the loading line k1 delta below delta*, and
+    // k2_hat (delta - phi_f d_ij) beyond it. The first needs N3-N4 (a division) on the history
+    // and the radii only, so it runs beside the geometry instead of after it; the other two
+    // need no division at all.
+    const T stored = max_overlap;
+    const T k2 = T(p.k1) + T(p.k2_hat_minus_k1) * (stored * inverse_d_ij * T(range.inverse_star));  // N3
+    const T delta0 = (T(1.0) - T(p.k1) / k2) * stored;                                                  // N4
+    f_el = k2 * (delta - delta0);                                                                       // N5
+    const auto loading = delta > stored;                                                                // N2
+    if (!lanes::none(loading)) {
+      const T delta_star = T(range.star) * d_ij;  // N1
+      const auto beyond = delta > delta_star;
+      const T line = lanes::select(beyond, T(p.k2_hat) * (delta - T(range.phi_f) * d_ij), T(p.k1) * delta);
+      f_el = lanes::select(loading, line, f_el);
+      max_overlap = lanes::select(loading, lanes::min(delta, delta_star), stored);
+    }
     const T adhesive_floor = T(p.minus_kc) * delta;
     const auto at_limit = lanes::both(f_el < adhesive_floor, k2 != T(p.k1));                          // N6
     if (!lanes::none(at_limit)) {

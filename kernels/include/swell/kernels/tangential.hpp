@@ -5,20 +5,17 @@
 
 namespace swell::kernels {
 
-// S1 for the sliding and the rolling spring together: each into the tangent plane, its
-// previous length kept. The two length ratios share one division (1/(p_s p_r) times p_r, p_s),
-// unless the product of the squared projections could underflow.
+// S1 exactly for the sliding and the rolling spring together: each into the tangent plane,
+// its previous length kept. The two length ratios share one division (1/(p_s p_r) times p_r,
+// p_s), unless the product of the squared projections could underflow.
 template <class T>
-SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const lanes::Vec3<T>& n) {
-  const T length_a = lanes::dot(a, a), length_b = lanes::dot(b, b);
-  const lanes::Vec3<T> pa = a - n * lanes::dot(n, a), pb = b - n * lanes::dot(n, b);
+SWELL_INLINE void rotate_exactly(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const lanes::Vec3<T>& pa,
+                                 const lanes::Vec3<T>& pb, const T& length_a, const T& length_b) {
   const T proj_a = lanes::dot(pa, pa), proj_b = lanes::dot(pb, pb);
   const auto keep_a = lanes::both(length_a != T(0.0), proj_a != T(0.0));
   const auto keep_b = lanes::both(length_b != T(0.0), proj_b != T(0.0));
   const T qa = lanes::select(keep_a, proj_a, T(1.0)), qb = lanes::select(keep_b, proj_b, T(1.0));
   const T product = qa * qb;
-  // Each lane's result depends on its own values only (the batch-level test just skips work),
-  // so a pair gives the same bits in any batch and in the scalar remainder.
   const T reciprocal = T(1.0) / product;
   T ratio_a = length_a * (qb * reciprocal), ratio_b = length_b * (qa * reciprocal);
   const auto tiny = product < T(1e-280);
@@ -28,6 +25,36 @@ SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const 
   }
   a = pa * lanes::select(keep_a, lanes::sqrt(ratio_a), T(0.0));
   b = pb * lanes::select(keep_b, lanes::sqrt(ratio_b), T(0.0));
+}
+
+// S1 for both springs. A spring stored last step lies in the old tangent plane, so with
+// s = n . a and e = s^2 / |a|^2 (tiny: n turns little in a step) the projection a - s n needs
+// the factor (1 - e)^(-1/2) = 1 + e/2 + 3e^2/8 + ... to keep the length; for e <= 1e-6 the
+// terms left out are below 3.2e-19 of it. The one division, 1/(|a|^2 |b|^2), needs only the
+// history, so it runs beside the geometry's instead of after it; lanes with a larger e (or a
+// product that could underflow) take the exact form. Each lane's result depends on its own
+// values only (the batch-level test just skips work): a pair gives the same bits in any batch
+// and in the scalar remainder.
+template <class T>
+SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const lanes::Vec3<T>& n) {
+  const T length_a = lanes::dot(a, a), length_b = lanes::dot(b, b);
+  const T la = lanes::select(length_a != T(0.0), length_a, T(1.0));
+  const T lb = lanes::select(length_b != T(0.0), length_b, T(1.0));
+  const T reciprocal = T(1.0) / (la * lb);
+  const T sa = lanes::dot(n, a), sb = lanes::dot(n, b);
+  const lanes::Vec3<T> pa = a - n * sa, pb = b - n * sb;
+  const T ea = sa * sa * (lb * reciprocal), eb = sb * sb * (la * reciprocal);
+  const auto series = lanes::both(ea <= T(1e-6), eb <= T(1e-6));
+  const lanes::Vec3<T> ra = pa * (T(1.0) + ea * (T(0.5) + T(0.375) * ea));
+  const lanes::Vec3<T> rb = pb * (T(1.0) + eb * (T(0.5) + T(0.375) * eb));
+  if (lanes::none(!series)) {
+    a = ra, b = rb;
+    return;
+  }
+  lanes::Vec3<T> xa, xb;
+  rotate_exactly(xa, xb, pa, pb, length_a, length_b);
+  a = lanes::select(series, ra, xa);
+  b = lanes::select(series, rb, xb);
 }
 
 // S1 + S2 for torsion, with the spring carried as its length along n (the spring is n times

@@ -98,6 +98,10 @@ Arrays random_contacts(std::size_t m, const ContactParams& p, unsigned seed) {
         const double tilt = length * std::pow(10.0, -7 + 5 * u(rng)) / nn;
         for (int e = 0; e < 3; ++e) a.h[c + static_cast<std::size_t>(e)][k] = s[e] + tilt * n[static_cast<std::size_t>(e)];
       }
+    // Some sliding springs shrunk to 1e-149-1e-144, their squared lengths to 1e-298-1e-288: the
+    // product that the law's shared reciprocal inverts underflows, and those lanes divide alone.
+    if (k % 11 == 5)
+      for (std::size_t c : {1, 2, 3}) a.h[c][k] *= 1e-140;
   }
   return a;
 }

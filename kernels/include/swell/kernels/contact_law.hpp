@@ -5,6 +5,7 @@
 #include "swell/kernels/geometry.hpp"
 #include "swell/kernels/normal.hpp"
 #include "swell/kernels/params.hpp"
+#include "swell/kernels/reciprocals.hpp"
 #include "swell/kernels/tangential.hpp"
 
 namespace swell::kernels {
@@ -28,7 +29,10 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
   using lanes::cross;
   using lanes::select;
   using V = lanes::Vec3<T>;
-  const Geometry<T> g = contact_geometry(branch, bi.radius, bj.radius, params.lever);
+  const T sum = bi.radius + bj.radius, product = bi.radius * bj.radius;
+  const T plastic = plastic_stiffness(h.max_overlap, sum, product, c.normal, c.range);
+  const Reciprocals<T> inverse = reciprocals(sum * product, plastic, spring_length_product(h.sliding, h.rolling));
+  const Geometry<T> g = contact_geometry(branch, bi.radius, bj.radius, inverse.radii, params.lever);
   const RelativeVelocities<T> v = relative_velocities(g, bi, bj);
   const V& n = g.normal;
   ContactLanes<T> r;
@@ -36,13 +40,14 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
   r.touching = g.overlap > T(0.0);
 
   T max_overlap = h.max_overlap;
-  const T f_n = normal_force(g.overlap, g.d_ij, g.inverse_d_ij, v.normal, max_overlap, c.normal, c.range);
+  const T k1_over_k2 = T(c.normal.two_k1) * product * inverse.plastic;
+  const T f_n = normal_force(g.overlap, g.d_ij, g.inverse_d_ij, v.normal, max_overlap, k1_over_k2, c.normal, c.range);
   const T coulomb = params.coulomb == CoulombNormalForce::AdhesionCorrected
                         ? lanes::max(T(0.0), f_n + T(c.normal.kc) * g.overlap)
                         : lanes::abs(f_n);  // S3
 
   V sliding = h.sliding, rolling = h.rolling;
-  rotate_tangential(sliding, rolling, n);
+  rotate_tangential(sliding, rolling, n, inverse.lengths);
   sliding = sliding + v.sliding * dt;
   ModeLanes<T> slide = trial_force(sliding, v.sliding, c.sliding, coulomb);
   rolling = rolling + v.rolling * dt;

@@ -17,14 +17,16 @@ struct Geometry {
   lanes::Vec3<T> normal;
 };
 
+// inverse_radii = 1 / ((a_i + a_j) a_i a_j) (Reciprocals::radii).
 template <class T>
-SWELL_INLINE Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T& radius_i, const T& radius_j, Lever lever) {
+SWELL_INLINE Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T& radius_i, const T& radius_j,
+                                          const T& inverse_radii, Lever lever) {
   Geometry<T> g;
-  // d_ij = 2 a_i a_j / (a_i + a_j) and its inverse from one reciprocal of the radii alone, so
+  // d_ij = 2 a_i a_j / (a_i + a_j) and its inverse from the reciprocal of the radii alone, so
   // that they (and the normal law's stiffness, which needs them) do not wait for the distance;
   // the normal from the reciprocal of the distance. Halving is by multiplication (exact).
   const T sum = radius_i + radius_j, product = radius_i * radius_j;
-  const T radii = T(1.0) / (sum * product);
+  const T& radii = inverse_radii;
   g.d_ij = T(2.0) * product * (product * radii);
   g.inverse_d_ij = T(0.5) * sum * (sum * radii);
   g.distance = lanes::norm(branch);

@@ -5,11 +5,21 @@
 
 namespace swell::kernels {
 
+// N3 over 2 a_i a_j for the stored delta_max: k2 2 a_i a_j, whose reciprocal gives N4's k1/k2
+// as 2 k1 a_i a_j / (k2 2 a_i a_j) (Reciprocals::plastic).
+template <class T>
+SWELL_INLINE T plastic_stiffness(const T& max_overlap, const T& sum, const T& product, const NormalConstants& p,
+                                 const PlasticityRange& range) {
+  if (p.linear) return T(1.0);  // unused
+  return T(p.two_k1) * product + T(range.slope) * (max_overlap * sum);
+}
+
 // Returns f_n; updates max_overlap (N2, N6). Lanes that do not touch are masked by the caller.
-// inverse_d_ij = 1 / d_ij (the geometry has it without another division).
+// inverse_d_ij = 1 / d_ij (the geometry has it without another division); k1_over_k2 is N4's
+// quotient for the stored delta_max.
 template <class T>
 SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& inverse_d_ij, const T& v_n, T& max_overlap,
-                            const NormalConstants& p, const PlasticityRange& range) {
+                            const T& k1_over_k2, const NormalConstants& p, const PlasticityRange& range) {
   T f_el;
   if (p.linear) {
     f_el = T(p.k1) * delta;  // N1: plain linear spring
@@ -17,11 +27,10 @@ SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& inverse_d_ij
     // N5 is one expression, but which line it is follows from N2: the un/reloading line of the
     // stored delta_max while delta does not pass it, the loading line k1 delta below delta*, and
     // k2_hat (delta - phi_f d_ij) beyond it. The first needs N3-N4 (a division) on the history
-    // and the radii only, so it runs beside the geometry instead of after it; the other two
-    // need no division at all.
+    // and the radii only, so it does not wait for the distance; the other two need no division.
     const T stored = max_overlap;
     const T k2 = T(p.k1) + T(p.k2_hat_minus_k1) * (stored * inverse_d_ij * T(range.inverse_star));  // N3
-    const T delta0 = (T(1.0) - T(p.k1) / k2) * stored;                                                  // N4
+    const T delta0 = (T(1.0) - k1_over_k2) * stored;                                                    // N4
     f_el = k2 * (delta - delta0);                                                                       // N5
     const auto loading = delta > stored;                                                                // N2
     if (!lanes::none(loading)) {

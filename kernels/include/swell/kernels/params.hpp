@@ -24,11 +24,13 @@ struct TangentialParams {
 // spring (k1 = k2_hat) uses neither, and they are left zero there.
 struct PlasticityRange {
   double star = 0.0, inverse_star = 0.0, phi_f = 0.0;  // phi_f d_ij: N5's offset beyond delta*
+  double slope = 0.0;  // (k2_hat - k1) / (delta*/d_ij): N3 as k2 2 a_i a_j = 2 k1 a_i a_j + slope delta_max (a_i + a_j)
   explicit PlasticityRange(const NormalParams& p) {
     if (p.k2_hat == p.k1) return;
     phi_f = p.phi_f;
     star = p.k2_hat / (p.k2_hat - p.k1) * p.phi_f;
     inverse_star = 1.0 / star;
+    slope = (p.k2_hat - p.k1) * inverse_star;
   }
 };
 
@@ -60,10 +62,10 @@ struct ModeConstants {
 
 struct NormalConstants {
   bool linear;  // k1 = k2_hat: N1's plain spring
-  double k1, k2_hat, k2_hat_minus_k1, kc, minus_kc, gamma;
+  double k1, two_k1, k2_hat, k2_hat_minus_k1, kc, minus_kc, gamma;
   explicit NormalConstants(const NormalParams& p)
-      : linear(p.k1 == p.k2_hat), k1(p.k1), k2_hat(p.k2_hat), k2_hat_minus_k1(p.k2_hat - p.k1), kc(p.kc),
-        minus_kc(-p.kc), gamma(p.gamma) {}
+      : linear(p.k1 == p.k2_hat), k1(p.k1), two_k1(2.0 * p.k1), k2_hat(p.k2_hat), k2_hat_minus_k1(p.k2_hat - p.k1),
+        kc(p.kc), minus_kc(-p.kc), gamma(p.gamma) {}
 };
 
 struct LawConstants {

@@ -27,21 +27,22 @@ SWELL_INLINE void rotate_exactly(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const lan
   b = pb * lanes::select(keep_b, lanes::sqrt(ratio_b), T(0.0));
 }
 
-// S1 for both springs. A spring stored last step lies in the old tangent plane, so with
-// s = n . a and e = s^2 / |a|^2 (tiny: n turns little in a step) the projection a - s n needs
-// the factor (1 - e)^(-1/2) = 1 + e/2 + 3e^2/8 + ... to keep the length; for e <= 1e-6 the
-// terms left out are below 3.2e-19 of it. The one quotient, 1/(|a|^2 |b|^2), needs only the
-// history, so it does not wait for the geometry; lanes with a larger e (or a
-// product that could underflow) take the exact form. Each lane's result depends on its own
-// values only (the batch-level test just skips work): a pair gives the same bits in any batch
-// and in the scalar remainder. inverse_lengths = 1 / (|a|^2 |b|^2), a zero length taken as 1
-// (spring_length_product, Reciprocals::lengths).
+// |a|^2 |b|^2 of the two stored springs, a zero length taken as 1: the quotient S1 needs, made
+// with the law's other quotients of the history (Reciprocals::lengths).
 template <class T>
 SWELL_INLINE T spring_length_product(const lanes::Vec3<T>& a, const lanes::Vec3<T>& b) {
   const T length_a = lanes::dot(a, a), length_b = lanes::dot(b, b);
   return lanes::select(length_a != T(0.0), length_a, T(1.0)) * lanes::select(length_b != T(0.0), length_b, T(1.0));
 }
 
+// S1 for both springs. A spring stored last step lies in the old tangent plane, so with
+// s = n . a and e = s^2 / |a|^2 (tiny: n turns little in a step) the projection a - s n needs
+// the factor (1 - e)^(-1/2) = 1 + e/2 + 3e^2/8 + ... to keep the length; for e <= 1e-6 the
+// terms left out are below 3.2e-19 of it. Its quotient, inverse_lengths = 1/(|a|^2 |b|^2)
+// (spring_length_product), needs only the history, so it does not wait for the geometry.
+// Lanes with a larger e (or a product that could underflow) take the exact form. Each lane's
+// result depends on its own values only (the batch-level test just skips work): a pair gives
+// the same bits in any batch and in the scalar remainder.
 template <class T>
 SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const lanes::Vec3<T>& n,
                                     const T& inverse_lengths) {

@@ -212,6 +212,31 @@ FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size
 #endif
 }
 
+// A particle's six terms of a force row, [fx fy fz tx ty tz]: one 512-bit vector with zeros in
+// lanes 6 and 7 where the build has AVX-512, so that a row takes them with one load, one
+// addition and one store (steps about 1% faster than with two of each: docs/benchmarks.md,
+// "Twenty-fourth session"); else a 256-bit and a 128-bit vector. Lanes 0-5 get the same
+// additions either way: the same bits. Rows must be 64-byte aligned (32 without AVX-512).
+struct RowTerms {
+#if defined(__AVX512F__)
+  __m512d v = _mm512_setzero_pd();
+  RowTerms() = default;
+  RowTerms(__m256d low, __m128d high) : v(joined(low, _mm256_zextpd128_pd256(high))) {}
+  void operator+=(const RowTerms& o) { v = _mm512_add_pd(v, o.v); }
+  void add_to(double* row) const { _mm512_store_pd(row, _mm512_add_pd(_mm512_load_pd(row), v)); }
+#else
+  __m256d low = _mm256_setzero_pd();
+  __m128d high = _mm_setzero_pd();
+  RowTerms() = default;
+  RowTerms(__m256d l, __m128d h) : low(l), high(h) {}
+  void operator+=(const RowTerms& o) { low = _mm256_add_pd(low, o.low), high = _mm_add_pd(high, o.high); }
+  void add_to(double* row) const {
+    _mm256_store_pd(row, _mm256_add_pd(_mm256_load_pd(row), low));
+    _mm_store_pd(row + 4, _mm_add_pd(_mm_load_pd(row + 4), high));
+  }
+#endif
+};
+
 // The ordered sum (Simulation::contact_part) into the force rows, in one pass over the touching
 // pairs in key order: each pair's terms of its second particle j (minus the force, its torque
 // tj) into j's row at once, and of its first particle (the force, ti) into a running sum that
@@ -220,60 +245,16 @@ FirstHalf rows_first_half(double* __restrict P, double* __restrict FR, std::size
 // arrays' two passes (add_second_particle_sums, then add_first_particle_sums), in their order,
 // with each pair's result columns read once. A form without the branch at a run's end (the
 // row chosen by masks, a scratch row elsewhere) was slower in the engine's steps
-// (docs/benchmarks.md, "Twenty-first session"). Rows must be 32-byte aligned.
-// rows_ordered_sum below takes the AVX-512 form where the build has it.
-inline void rows_ordered_sum_avx2(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
-                                  const double* __restrict fx, const double* __restrict fy,
-                                  const double* __restrict fz, const double* __restrict tix,
-                                  const double* __restrict tiy, const double* __restrict tiz,
-                                  const double* __restrict tjx, const double* __restrict tjy,
-                                  const double* __restrict tjz, const std::int32_t* __restrict list,
-                                  std::size_t count, double* __restrict rows) {
-  if (count == 0) return;
-  const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
-  __m256d run_low = _mm256_setzero_pd();  // [fx fy fz tix] of i's run so far
-  __m128d run_high = _mm_setzero_pd();    // [tiy tiz]
-  std::int32_t i = pi[list[0]];
-  for (std::size_t t = 0; t < count; ++t) {
-    const auto q = static_cast<std::size_t>(list[t]);
-    const std::int32_t next = t + 1 < count ? pi[list[t + 1]] : -1;
-    const __m256d force = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadh_pd(_mm_load_sd(fx + q), fy + q)),
-                                               _mm_loadh_pd(_mm_load_sd(fz + q), tix + q), 1);
-    // j's row: k - f as k + (-f), the same bits.
-    double* kj = rows + 8 * static_cast<std::size_t>(pj[q]);
-    const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(tjx + q), 0x8);
-    _mm256_store_pd(kj, _mm256_add_pd(_mm256_load_pd(kj), to_j));
-    _mm_store_pd(kj + 4, _mm_add_pd(_mm_load_pd(kj + 4), _mm_loadh_pd(_mm_load_sd(tjy + q), tjz + q)));
-    run_low = _mm256_add_pd(run_low, force);
-    run_high = _mm_add_pd(run_high, _mm_loadh_pd(_mm_load_sd(tiy + q), tiz + q));
-    if (next != i) {  // i's run ends here
-      double* ki = rows + 8 * static_cast<std::size_t>(i);
-      _mm256_store_pd(ki, _mm256_add_pd(_mm256_load_pd(ki), run_low));
-      _mm_store_pd(ki + 4, _mm_add_pd(_mm_load_pd(ki + 4), run_high));
-      run_low = _mm256_setzero_pd();
-      run_high = _mm_setzero_pd();
-    }
-    i = next;
-  }
-}
-
-#if defined(__AVX512F__)
-// rows_ordered_sum_avx2 with a pair's terms of each particle in one 512-bit vector, [fx fy fz
-// tix tiy tiz 0 0] and [-fx -fy -fz tjx tjy tjz 0 0], added to a row with one load, one
-// addition and one store instead of two each. Lanes 0-5 get the same additions in the same
-// order, lanes 6 and 7 of a row stay zero: the same bits. Steps about 1% faster
-// (docs/benchmarks.md, "Twenty-fourth session"). Rows must be 64-byte aligned.
-inline void rows_ordered_sum_avx512(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
-                                    const double* __restrict fx, const double* __restrict fy,
-                                    const double* __restrict fz, const double* __restrict tix,
-                                    const double* __restrict tiy, const double* __restrict tiz,
-                                    const double* __restrict tjx, const double* __restrict tjy,
-                                    const double* __restrict tjz, const std::int32_t* __restrict list,
-                                    std::size_t count, double* __restrict rows) {
+// (docs/benchmarks.md, "Twenty-first session").
+inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
+                             const double* __restrict fx, const double* __restrict fy, const double* __restrict fz,
+                             const double* __restrict tix, const double* __restrict tiy, const double* __restrict tiz,
+                             const double* __restrict tjx, const double* __restrict tjy, const double* __restrict tjz,
+                             const std::int32_t* __restrict list, std::size_t count, double* __restrict rows) {
   if (count == 0) return;
   const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
   auto pair = [](const double* a, const double* b) { return _mm_loadh_pd(_mm_load_sd(a), b); };
-  __m512d run = _mm512_setzero_pd();  // [fx fy fz tix tiy tiz 0 0] of i's run so far
+  RowTerms run;  // i's run so far
   std::int32_t i = pi[list[0]];
   for (std::size_t t = 0; t < count; ++t) {
     const auto q = static_cast<std::size_t>(list[t]);
@@ -282,31 +263,14 @@ inline void rows_ordered_sum_avx512(const std::int32_t* __restrict pi, const std
         _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(fx + q, fy + q)), pair(fz + q, tix + q), 1);
     // j's row: k - f as k + (-f), the same bits.
     const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(tjx + q), 0x8);
-    double* kj = rows + 8 * static_cast<std::size_t>(pj[q]);
-    const __m512d j_terms = joined(to_j, _mm256_zextpd128_pd256(pair(tjy + q, tjz + q)));
-    _mm512_store_pd(kj, _mm512_add_pd(_mm512_load_pd(kj), j_terms));
-    run = _mm512_add_pd(run, joined(force, _mm256_zextpd128_pd256(pair(tiy + q, tiz + q))));
+    RowTerms(to_j, pair(tjy + q, tjz + q)).add_to(rows + 8 * static_cast<std::size_t>(pj[q]));
+    run += RowTerms(force, pair(tiy + q, tiz + q));
     if (next != i) {  // i's run ends here
-      double* ki = rows + 8 * static_cast<std::size_t>(i);
-      _mm512_store_pd(ki, _mm512_add_pd(_mm512_load_pd(ki), run));
-      run = _mm512_setzero_pd();
+      run.add_to(rows + 8 * static_cast<std::size_t>(i));
+      run = RowTerms();
     }
     i = next;
   }
-}
-#endif
-
-// The ordered sum into the rows: the AVX-512 form where the build has it.
-inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
-                             const double* __restrict fx, const double* __restrict fy, const double* __restrict fz,
-                             const double* __restrict tix, const double* __restrict tiy, const double* __restrict tiz,
-                             const double* __restrict tjx, const double* __restrict tjy, const double* __restrict tjz,
-                             const std::int32_t* __restrict list, std::size_t count, double* __restrict rows) {
-#if defined(__AVX512F__)
-  rows_ordered_sum_avx512(pi, pj, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, list, count, rows);
-#else
-  rows_ordered_sum_avx2(pi, pj, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, list, count, rows);
-#endif
 }
 
 // Particles::resync_inverses on the rows, right after a growth step's first half: the masses

@@ -26,9 +26,8 @@ SWELL_INLINE Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T&
   // that they (and the normal law's stiffness, which needs them) do not wait for the distance;
   // the normal from the reciprocal of the distance. Halving is by multiplication (exact).
   const T sum = radius_i + radius_j, product = radius_i * radius_j;
-  const T& radii = inverse_radii;
-  g.d_ij = T(2.0) * product * (product * radii);
-  g.inverse_d_ij = T(0.5) * sum * (sum * radii);
+  g.d_ij = T(2.0) * product * (product * inverse_radii);
+  g.inverse_d_ij = T(0.5) * sum * (sum * inverse_radii);
   g.distance = lanes::norm(branch);
   g.overlap = sum - g.distance;
   g.normal = branch * (T(1.0) / g.distance);

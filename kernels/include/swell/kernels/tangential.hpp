@@ -27,12 +27,17 @@ SWELL_INLINE void rotate_exactly(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const lan
   b = pb * lanes::select(keep_b, lanes::sqrt(ratio_b), T(0.0));
 }
 
+// A squared length, 1 where it is zero (a spring not yet stretched).
+template <class T>
+SWELL_INLINE T nonzero_or_one(const T& x) {
+  return lanes::select(x != T(0.0), x, T(1.0));
+}
+
 // |a|^2 |b|^2 of the two stored springs, a zero length taken as 1: the quotient S1 needs, made
 // with the law's other quotients of the history (Reciprocals::lengths).
 template <class T>
 SWELL_INLINE T spring_length_product(const lanes::Vec3<T>& a, const lanes::Vec3<T>& b) {
-  const T length_a = lanes::dot(a, a), length_b = lanes::dot(b, b);
-  return lanes::select(length_a != T(0.0), length_a, T(1.0)) * lanes::select(length_b != T(0.0), length_b, T(1.0));
+  return nonzero_or_one(lanes::dot(a, a)) * nonzero_or_one(lanes::dot(b, b));
 }
 
 // S1 for both springs. A spring stored last step lies in the old tangent plane, so with
@@ -47,12 +52,11 @@ template <class T>
 SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const lanes::Vec3<T>& n,
                                     const T& inverse_lengths) {
   const T length_a = lanes::dot(a, a), length_b = lanes::dot(b, b);
-  const T la = lanes::select(length_a != T(0.0), length_a, T(1.0));
-  const T lb = lanes::select(length_b != T(0.0), length_b, T(1.0));
-  const T& reciprocal = inverse_lengths;
   const T sa = lanes::dot(n, a), sb = lanes::dot(n, b);
   const lanes::Vec3<T> pa = a - n * sa, pb = b - n * sb;
-  const T ea = sa * sa * (lb * reciprocal), eb = sb * sb * (la * reciprocal);
+  // e_a = s_a^2 / |a|^2 as s_a^2 |b|^2 / (|a|^2 |b|^2)
+  const T ea = sa * sa * (nonzero_or_one(length_b) * inverse_lengths);
+  const T eb = sb * sb * (nonzero_or_one(length_a) * inverse_lengths);
   const auto series = lanes::both(ea <= T(1e-6), eb <= T(1e-6));
   const lanes::Vec3<T> ra = pa * (T(1.0) + ea * (T(0.5) + T(0.375) * ea));
   const lanes::Vec3<T> rb = pb * (T(1.0) + eb * (T(0.5) + T(0.375) * eb));

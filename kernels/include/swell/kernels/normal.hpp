@@ -29,6 +29,8 @@ SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& inverse_d_ij
     // k2_hat (delta - phi_f d_ij) beyond it. The first needs N3-N4 (a division) on the history
     // and the radii only, so it does not wait for the distance; the other two need no division.
     const T stored = max_overlap;
+    // k2 by N3 itself rather than from k2 2 a_i a_j: with delta_max = 0 it is then k1 exactly,
+    // which N6's guard (k2 != k1) needs.
     const T k2 = T(p.k1) + T(p.k2_hat_minus_k1) * (stored * inverse_d_ij * T(range.inverse_star));  // N3
     const T delta0 = (T(1.0) - k1_over_k2) * stored;                                                    // N4
     f_el = k2 * (delta - delta0);                                                                       // N5

@@ -30,8 +30,9 @@ add_library(swell_warnings INTERFACE)
 target_compile_options(swell_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion)
 # Keep IEEE semantics: the SIMD kernels must agree with the reference to round-off, and the
-# same input must give the same bits on every run. No -ffast-math; no FMA contraction, so
-# that the template law compiled for double and for a batch evaluates the same expressions.
+# same input must give the same bits on every run. No -ffast-math; no FMA contraction by the
+# compiler, so that the template law compiled for double and for a batch evaluates the same
+# expressions: the law's fused multiply-adds are written out (kernels/.../lanes.hpp).
 add_library(swell_arch INTERFACE)
 target_compile_options(swell_arch INTERFACE -ffp-contract=off)
 if(SWELL_NATIVE)

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <utility>
 #include <vector>
@@ -12,6 +14,7 @@
 #include "swell/engine/config.hpp"
 #include "swell/engine/simulation.hpp"
 #include "swell/kernels/contact_loop.hpp"
+#include "swell/kernels/lanes.hpp"
 #include "swell/kernels/packed.hpp"
 #include "swell/kernels/reference.hpp"
 #include "swell/kernels/touching_list.hpp"
@@ -355,4 +358,58 @@ TEST(SimdKernel, BatchesOfApartPairsAreResetLikeTheReference) {
   reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, 61, 1.0, p, 1e-6);
   contact_loop_simd(SimdArch::Best, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, 61, 1.0, p, 1e-6);
   expect_same(ref, simd, 61);
+}
+
+namespace {
+
+std::uint64_t bits_of(double v) {
+  std::uint64_t b;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+
+// Each of the law's fused operations on a batch against the same operation on one contact,
+// bit for bit, lane by lane.
+template <class B>
+void expect_lanes_like_one_contact(double a, double b, double c) {
+  using lanes::Fused;
+  const B va(a), vb(b), vc(c);
+  const double one[4] = {lanes::fused<Fused::Add>(a, b, c), lanes::fused<Fused::Sub>(a, b, c),
+                         lanes::fused<Fused::NegatedAdd>(a, b, c), lanes::fused<Fused::NegatedSub>(a, b, c)};
+  const B batch[4] = {lanes::fused<Fused::Add>(va, vb, vc), lanes::fused<Fused::Sub>(va, vb, vc),
+                      lanes::fused<Fused::NegatedAdd>(va, vb, vc), lanes::fused<Fused::NegatedSub>(va, vb, vc)};
+  for (int op = 0; op < 4; ++op) {
+    alignas(64) double lane[B::size];
+    batch[op].store_aligned(lane);
+    for (std::size_t l = 0; l < B::size; ++l)
+      EXPECT_EQ(bits_of(lane[l]), bits_of(one[op])) << "operation " << op << " lane " << l << " of " << B::size;
+  }
+}
+
+}  // namespace
+
+TEST(Lanes, FusedMultiplyAddsRoundOnceWithFmaAndGiveABatchTheBitsOfOneContact) {
+  // a b = 1 - 2^-60 exactly, which rounds to 1: a b - 1 is -2^-60 with one rounding and 0 with two.
+  const double a = 1.0 + std::ldexp(1.0, -30), b = 1.0 - std::ldexp(1.0, -30);
+#if defined(__FMA__)
+  const double e = std::ldexp(1.0, -60);  // the build fuses: one rounding
+#else
+  const double e = 0.0;  // no FMA (the portable build): two roundings, as the expressions read
+#endif
+  EXPECT_EQ(lanes::fma(a, b, -1.0), -e);
+  EXPECT_EQ(lanes::fms(a, b, 1.0), -e);
+  EXPECT_EQ(lanes::fnma(a, b, 1.0), e);
+  EXPECT_EQ(lanes::fnms(a, b, -1.0), e);
+  expect_lanes_like_one_contact<xsimd::batch<double>>(a, b, -1.0);
+  expect_lanes_like_one_contact<xsimd::batch<double>>(a, b, 1.0);
+#if XSIMD_WITH_AVX2
+  expect_lanes_like_one_contact<xsimd::batch<double, xsimd::avx2>>(a, b, -1.0);
+#endif
+  // The distance's norm stays unfused, as the reference computes it (for this r the fused
+  // squares give another rounding of |r|).
+  const lanes::Vec3<double> r{0x1.1490d211dcd8p-7, -0x1.bc3335d29e9p-7, -0x1.070d90712f6f2p-2};
+  EXPECT_EQ(lanes::norm(r), std::sqrt(r.x * r.x + r.y * r.y + r.z * r.z));
+#if defined(__FMA__)
+  EXPECT_NE(std::sqrt(lanes::dot(r, r)), lanes::norm(r));
+#endif
 }

@@ -228,9 +228,11 @@ SWELL_INLINE void block(const ParticleView& p, const Pairs& pairs, const History
   const Positions<T> pi = Tr::positions(p, ii, ii_row), pj = Tr::positions(p, jj, jj_row);
   const T L(c.box_length), inverse_L(c.inverse_box_length);
   lanes::Vec3<T> branch{pi.x - pj.x, pi.y - pj.y, pi.z - pj.z};
-  branch.x = branch.x - L * lanes::round(branch.x * inverse_L);  // minimum image
-  branch.y = branch.y - L * lanes::round(branch.y * inverse_L);
-  branch.z = branch.z - L * lanes::round(branch.z * inverse_L);
+  // The minimum image. L times the rounded quotient (0 or +-1) is exact, so fusing it changes
+  // no bit, only the instruction count.
+  branch.x = lanes::fnma(L, lanes::round(branch.x * inverse_L), branch.x);
+  branch.y = lanes::fnma(L, lanes::round(branch.y * inverse_L), branch.y);
+  branch.z = lanes::fnma(L, lanes::round(branch.z * inverse_L), branch.z);
   const T radius_i = pi.radius, radius_j = pj.radius;
   if constexpr (W > 1) {
     // A batch of pairs that are all apart (the common case among the candidates of the dilute

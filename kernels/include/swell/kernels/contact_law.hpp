@@ -48,9 +48,9 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
 
   V sliding = h.sliding, rolling = h.rolling;
   rotate_tangential(sliding, rolling, n, inverse.lengths);
-  sliding = sliding + v.sliding * dt;
+  sliding = lanes::fma(dt, v.sliding, sliding);
   ModeLanes<T> slide = trial_force(sliding, v.sliding, c.sliding, coulomb);
-  rolling = rolling + v.rolling * dt;
+  rolling = lanes::fma(dt, v.rolling, rolling);
   ModeLanes<T> roll = trial_force(rolling, v.rolling, c.rolling, coulomb);
   T twist_length = integrate_torsion(h.torsion, n, v.spin, dt);
   AxialLanes<T> twist = axial_trial_force(twist_length, v.spin, c.torsion, coulomb);
@@ -65,12 +65,12 @@ SWELL_INLINE ContactLanes<T> contact_law(const lanes::Vec3<T>& branch, const Bod
   }
   const V torsion = n * twist_length;
 
-  const V force = f_n * n + slide.force;  // N7, Q1
+  const V force = lanes::fma(f_n, n, slide.force);  // N7, Q1
   // Q2-Q4: the rolling and torsion torques are common to both bodies with opposite signs.
   const V slide_arm = cross(n, slide.force);
-  const V common = g.lever * (cross(n, roll.force) + n * twist.force);
-  const V torque_i = common - g.lever_i * slide_arm;
-  const V torque_j = -(common + g.lever_j * slide_arm);
+  const V common = g.lever * lanes::fma(twist.force, n, cross(n, roll.force));
+  const V torque_i = lanes::fnma(g.lever_i, slide_arm, common);
+  const V torque_j = lanes::fnms(g.lever_j, slide_arm, common);
 
   const T zero(0.0);
   const V zero3{zero, zero, zero};

@@ -31,8 +31,8 @@ SWELL_INLINE Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T&
   g.distance = lanes::norm(branch);
   g.overlap = sum - g.distance;
   g.normal = branch * (T(1.0) / g.distance);
-  g.lever_i = radius_i - g.overlap * T(0.5);
-  g.lever_j = radius_j - g.overlap * T(0.5);
+  g.lever_i = lanes::fnma(g.overlap, T(0.5), radius_i);  // the halving is exact: fused or not alike
+  g.lever_j = lanes::fnma(g.overlap, T(0.5), radius_j);
   g.lever = lever == Lever::EffectiveDiameter ? g.d_ij : g.d_ij * T(0.5);
   return g;
 }
@@ -59,8 +59,8 @@ SWELL_INLINE RelativeVelocities<T> relative_velocities(const Geometry<T>& g, con
   v.relative = i.velocity - j.velocity;
   v.normal = dot(v.relative, n);
   const lanes::Vec3<T> contact =
-      v.relative + cross(n, g.lever_i * i.angular_velocity + g.lever_j * j.angular_velocity);  // K1
-  v.sliding = contact - n * v.normal;                                                        // K2
+      v.relative + cross(n, lanes::fma(g.lever_i, i.angular_velocity, g.lever_j * j.angular_velocity));  // K1
+  v.sliding = lanes::fnma(v.normal, n, contact);                                                       // K2
   const lanes::Vec3<T> dw = i.angular_velocity - j.angular_velocity;
   v.rolling = -g.lever * cross(n, dw);  // K3
   v.spin = g.lever * dot(n, dw);        // K4

@@ -11,7 +11,7 @@ template <class T>
 SWELL_INLINE T plastic_stiffness(const T& max_overlap, const T& sum, const T& product, const NormalConstants& p,
                                  const PlasticityRange& range) {
   if (p.linear) return T(1.0);  // unused
-  return T(p.two_k1) * product + T(range.slope) * (max_overlap * sum);
+  return lanes::fma(T(p.two_k1), product, T(range.slope) * (max_overlap * sum));
 }
 
 // Returns f_n; updates max_overlap (N2, N6). Lanes that do not touch are masked by the caller.
@@ -31,14 +31,14 @@ SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& inverse_d_ij
     const T stored = max_overlap;
     // k2 by N3 itself rather than from k2 2 a_i a_j: with delta_max = 0 it is then k1 exactly,
     // which N6's guard (k2 != k1) needs.
-    const T k2 = T(p.k1) + T(p.k2_hat_minus_k1) * (stored * inverse_d_ij * T(range.inverse_star));  // N3
+    const T k2 = lanes::fma(T(p.k2_hat_minus_k1), stored * inverse_d_ij * T(range.inverse_star), T(p.k1));  // N3
     const T delta0 = (T(1.0) - k1_over_k2) * stored;                                                    // N4
     f_el = k2 * (delta - delta0);                                                                       // N5
     const auto loading = delta > stored;                                                                // N2
     if (!lanes::none(loading)) {
       const T delta_star = T(range.star) * d_ij;  // N1
       const auto beyond = delta > delta_star;
-      const T line = lanes::select(beyond, T(p.k2_hat) * (delta - T(range.phi_f) * d_ij), T(p.k1) * delta);
+      const T line = lanes::select(beyond, T(p.k2_hat) * lanes::fnma(T(range.phi_f), d_ij, delta), T(p.k1) * delta);
       f_el = lanes::select(loading, line, f_el);
       max_overlap = lanes::select(loading, lanes::min(delta, delta_star), stored);
     }
@@ -50,7 +50,7 @@ SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& inverse_d_ij
       f_el = lanes::select(at_limit, adhesive_floor, f_el);
     }
   }
-  return f_el - T(p.gamma) * v_n;  // N7
+  return lanes::fnma(T(p.gamma), v_n, f_el);  // N7
 }
 
 }  // namespace swell::kernels

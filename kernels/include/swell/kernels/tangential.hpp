@@ -53,13 +53,13 @@ SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const 
                                     const T& inverse_lengths) {
   const T length_a = lanes::dot(a, a), length_b = lanes::dot(b, b);
   const T sa = lanes::dot(n, a), sb = lanes::dot(n, b);
-  const lanes::Vec3<T> pa = a - n * sa, pb = b - n * sb;
+  const lanes::Vec3<T> pa = lanes::fnma(sa, n, a), pb = lanes::fnma(sb, n, b);
   // e_a = s_a^2 / |a|^2 as s_a^2 |b|^2 / (|a|^2 |b|^2)
   const T ea = sa * sa * (nonzero_or_one(length_b) * inverse_lengths);
   const T eb = sb * sb * (nonzero_or_one(length_a) * inverse_lengths);
   const auto series = lanes::both(ea <= T(1e-6), eb <= T(1e-6));
-  const lanes::Vec3<T> ra = pa * (T(1.0) + ea * (T(0.5) + T(0.375) * ea));
-  const lanes::Vec3<T> rb = pb * (T(1.0) + eb * (T(0.5) + T(0.375) * eb));
+  const lanes::Vec3<T> ra = pa * lanes::fma(ea, lanes::fma(T(0.375), ea, T(0.5)), T(1.0));
+  const lanes::Vec3<T> rb = pb * lanes::fma(eb, lanes::fma(T(0.375), eb, T(0.5)), T(1.0));
   if (lanes::none(!series)) {
     a = ra, b = rb;
     return;
@@ -74,7 +74,7 @@ SWELL_INLINE void rotate_tangential(lanes::Vec3<T>& a, lanes::Vec3<T>& b, const 
 // this): the projection of the stored spring onto the new n, plus the spin times dt.
 template <class T>
 SWELL_INLINE T integrate_torsion(const lanes::Vec3<T>& spring, const lanes::Vec3<T>& n, const T& spin, const T& dt) {
-  return lanes::dot(n, spring) + spin * dt;
+  return lanes::fma(spin, dt, lanes::dot(n, spring));
 }
 
 template <class T>
@@ -89,7 +89,7 @@ template <class T>
 SWELL_INLINE ModeLanes<T> trial_force(const lanes::Vec3<T>& spring, const lanes::Vec3<T>& velocity,
                                       const ModeConstants& p, const T& coulomb_normal_force) {
   ModeLanes<T> r;
-  r.force = T(p.minus_k) * spring - T(p.gamma) * velocity;  // S4
+  r.force = lanes::fnma(T(p.gamma), velocity, T(p.minus_k) * spring);  // S4
   r.trial_sq = lanes::dot(r.force, r.force);
   const T static_limit = T(p.mu_static) * coulomb_normal_force;  // F_N >= 0: compare squares
   r.at_limit = !(r.trial_sq <= static_limit * static_limit);     // S5
@@ -104,7 +104,7 @@ SWELL_INLINE void coulomb_limit(ModeLanes<T>& m, lanes::Vec3<T>& spring, const l
   const T limit = T(p.mu_dynamic) * coulomb_normal_force;
   const T scale = limit / lanes::sqrt(lanes::select(stick, T(1.0), m.trial_sq));
   const lanes::Vec3<T> dynamic = m.force * scale;
-  const lanes::Vec3<T> cut = (dynamic + T(p.gamma) * velocity) * T(p.minus_inverse_k);
+  const lanes::Vec3<T> cut = lanes::fma(T(p.gamma), velocity, dynamic) * T(p.minus_inverse_k);
   m.force = lanes::select(stick, m.force, dynamic);
   spring = lanes::select(stick, spring, cut);
 }
@@ -120,7 +120,7 @@ template <class T>
 SWELL_INLINE AxialLanes<T> axial_trial_force(const T& spring, const T& spin, const ModeConstants& p,
                                              const T& coulomb_normal_force) {
   AxialLanes<T> r;
-  r.force = T(p.minus_k) * spring - T(p.gamma) * spin;  // S4
+  r.force = lanes::fnma(T(p.gamma), spin, T(p.minus_k) * spring);  // S4
   const T static_limit = T(p.mu_static) * coulomb_normal_force;
   r.at_limit = !(r.force * r.force <= static_limit * static_limit);  // S5
   return r;
@@ -134,7 +134,7 @@ SWELL_INLINE void axial_coulomb_limit(AxialLanes<T>& m, T& spring, const T& spin
   const T limit = T(p.mu_dynamic) * coulomb_normal_force;
   const T dynamic = lanes::select(m.force < T(0.0), -limit, limit);
   m.force = lanes::select(stick, m.force, dynamic);
-  spring = lanes::select(stick, spring, (dynamic + T(p.gamma) * spin) * T(p.minus_inverse_k));
+  spring = lanes::select(stick, spring, lanes::fma(T(p.gamma), spin, dynamic) * T(p.minus_inverse_k));
 }
 
 }  // namespace swell::kernels

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <xsimd/xsimd.hpp>
+
 #include "swell/engine/config.hpp"
 #include "swell/engine/simulation.hpp"
 #include "swell/engine/stability.hpp"
@@ -438,11 +440,14 @@ TEST(Safety, OverlapBeyondTheLimitThrowsNamingTheParticles) {
 }
 
 TEST(Safety, OverlapBeyondTheLimitIsFoundWhereverThePairIsInTheList) {
-  // The limit test first reduces all overlaps to their maximum (eight lanes, then a tail):
-  // each particle in turn is pushed into its +x, +y or +z neighbour, so that the offending pair
-  // is each of the lattice's 81 bonds in turn; its positions in the pair list must have covered
-  // all eight lanes and the tail.
-  std::set<std::size_t> lanes;
+  // The limit test first reduces all overlaps to their maximum (four vectors of W lanes, each
+  // its own chain, then a tail): each particle in turn is pushed into its +x, +y or +z
+  // neighbour, so that the offending pair is each of the lattice's 81 bonds in turn; its
+  // positions in the pair list must have covered every lane of a vector, every one of the four
+  // vectors, and the tail. (Not every lane of every vector: the 81 bonds fill 26 of the 32 such
+  // places on an AVX-512 machine.)
+  const std::size_t width = xsimd::batch<double>::size, block = 4 * width;
+  std::set<std::size_t> lanes, vectors;
   bool tail = false;
   for (int axis = 0; axis < 3; ++axis) {
     for (std::size_t k = 0; k < 27; ++k) {
@@ -458,12 +463,17 @@ TEST(Safety, OverlapBeyondTheLimitIsFoundWhereverThePairIsInTheList) {
       const std::size_t m = overlap.size();
       for (std::size_t q = 0; q < m; ++q) {
         if (overlap[q] <= a) continue;
-        if (q >= m / 8 * 8) tail = true;
-        else lanes.insert(q % 8);
+        if (q >= m / block * block) {
+          tail = true;
+        } else {
+          lanes.insert(q % width);
+          vectors.insert(q % block / width);
+        }
       }
     }
   }
-  EXPECT_EQ(lanes.size(), 8u);
+  EXPECT_EQ(lanes.size(), width);
+  EXPECT_EQ(vectors.size(), 4u);
   EXPECT_TRUE(tail);
 }
 

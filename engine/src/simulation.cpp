@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <xsimd/xsimd.hpp>
 
 #include "particle_rows.hpp"
 #include "swell/engine/random.hpp"
@@ -418,15 +419,24 @@ std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
 // The overlap limit test on both parts' largest overlaps, false for a NaN (which std::max could drop).
 bool within_limit(const double (&largest)[2], double limit) { return largest[0] <= limit && largest[1] <= limit; }
 
-// Largest overlap of pairs [begin, end): eight running maxima the compiler keeps in one register
-// (a `reduction(max)` of std::max compiled to masked gathers, a tenth of a loose step). A NaN
-// survives only as the last value of its lane, so the limit test can pass with one; such a pair
-// (a non-finite position) does not touch, and check_overlaps() skips it too.
+// Largest overlap of pairs [begin, end): four vectors of running maxima (a `reduction(max)` of
+// std::max compiled to masked gathers, a tenth of a loose step; eight doubles in an array stayed
+// scalar, a compare and a blend per pair; one vector's chain of compares and selects was no
+// faster than that, docs/benchmarks.md, "Twenty-fifth session"). A NaN survives only as the last
+// value of its lane, so the limit test can pass with one; such a pair (a non-finite position)
+// does not touch, and check_overlaps() skips it too.
 double largest_overlap(const double* __restrict overlap, std::size_t begin, std::size_t end) {
-  double lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  using B = xsimd::batch<double>;
+  constexpr std::size_t W = B::size, R = 4;  // four independent chains of compare and select
+  B lanes[R] = {B(0.0), B(0.0), B(0.0), B(0.0)};
   std::size_t q = begin;
-  for (; q + 8 <= end; q += 8)
-    for (std::size_t l = 0; l < 8; ++l) lane[l] = !(overlap[q + l] <= lane[l]) ? overlap[q + l] : lane[l];
+  for (; q + R * W <= end; q += R * W)
+    for (std::size_t r = 0; r < R; ++r) {
+      const B v = B::load_unaligned(overlap + q + r * W);
+      lanes[r] = xsimd::select(!(v <= lanes[r]), v, lanes[r]);
+    }
+  alignas(64) double lane[R * W];
+  for (std::size_t r = 0; r < R; ++r) lanes[r].store_aligned(lane + r * W);
   for (; q < end; ++q) lane[0] = !(overlap[q] <= lane[0]) ? overlap[q] : lane[0];
   double largest = 0.0;
   for (double v : lane) largest = !(v <= largest) ? v : largest;

@@ -58,9 +58,9 @@ SWELL_INLINE RelativeVelocities<T> relative_velocities(const Geometry<T>& g, con
   const lanes::Vec3<T>& n = g.normal;
   v.relative = i.velocity - j.velocity;
   v.normal = dot(v.relative, n);
-  const lanes::Vec3<T> contact =
-      v.relative + cross(n, lanes::fma(g.lever_i, i.angular_velocity, g.lever_j * j.angular_velocity));  // K1
-  v.sliding = lanes::fnma(v.normal, n, contact);                                                       // K2
+  const lanes::Vec3<T> arms = lanes::fma(g.lever_i, i.angular_velocity, g.lever_j * j.angular_velocity);
+  const lanes::Vec3<T> contact = v.relative + cross(n, arms);  // K1
+  v.sliding = lanes::fnma(v.normal, n, contact);               // K2
   const lanes::Vec3<T> dw = i.angular_velocity - j.angular_velocity;
   v.rolling = -g.lever * cross(n, dw);  // K3
   v.spin = g.lever * dot(n, dw);        // K4

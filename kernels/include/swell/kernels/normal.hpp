@@ -32,18 +32,19 @@ SWELL_INLINE T normal_force(const T& delta, const T& d_ij, const T& inverse_d_ij
     // k2 by N3 itself rather than from k2 2 a_i a_j: with delta_max = 0 it is then k1 exactly,
     // which N6's guard (k2 != k1) needs.
     const T k2 = lanes::fma(T(p.k2_hat_minus_k1), stored * inverse_d_ij * T(range.inverse_star), T(p.k1));  // N3
-    const T delta0 = (T(1.0) - k1_over_k2) * stored;                                                    // N4
-    f_el = k2 * (delta - delta0);                                                                       // N5
-    const auto loading = delta > stored;                                                                // N2
+    const T delta0 = (T(1.0) - k1_over_k2) * stored;  // N4
+    f_el = k2 * (delta - delta0);                      // N5
+    const auto loading = delta > stored;               // N2
     if (!lanes::none(loading)) {
       const T delta_star = T(range.star) * d_ij;  // N1
       const auto beyond = delta > delta_star;
-      const T line = lanes::select(beyond, T(p.k2_hat) * lanes::fnma(T(range.phi_f), d_ij, delta), T(p.k1) * delta);
+      const T beyond_line = T(p.k2_hat) * lanes::fnma(T(range.phi_f), d_ij, delta);  // k2_hat (delta - phi_f d_ij)
+      const T line = lanes::select(beyond, beyond_line, T(p.k1) * delta);
       f_el = lanes::select(loading, line, f_el);
       max_overlap = lanes::select(loading, lanes::min(delta, delta_star), stored);
     }
     const T adhesive_floor = T(p.minus_kc) * delta;
-    const auto at_limit = lanes::both(f_el < adhesive_floor, k2 != T(p.k1));                          // N6
+    const auto at_limit = lanes::both(f_el < adhesive_floor, k2 != T(p.k1));  // N6
     if (!lanes::none(at_limit)) {
       const T safe = lanes::select(at_limit, k2 - T(p.k1), T(1.0));
       max_overlap = lanes::select(at_limit, (k2 + T(p.kc)) / safe * delta, max_overlap);

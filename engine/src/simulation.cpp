@@ -127,17 +127,23 @@ void Simulation::replace_history(const std::vector<std::uint64_t>& keys, const C
   history_keyed_apart_ = true;
 }
 
+bool Simulation::neighbors_due(bool from_cells) const {
+  // The pair list is filtered from the neighbour list (a wider skin, found with cells), which is
+  // rebuilt first when what is left of its skin no longer covers the pair list's: every pair
+  // outside it is still farther apart than skin_left(), so the filtered list misses none.
+  const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
+  const double skin = pair_skin(r_max, largest_speed());  // the largest speed is the same in any order
+  return from_cells || neighbors_.builds() == 0 || neighbors_.skin_left() * (1.0 - 1e-9) < skin;
+}
+
 void Simulation::rebuild_pairs(bool from_cells) {
   old_keys_.assign(pairs_.keys().begin(), pairs_.keys().end());
   old_by_key_.assign(pairs_.by_key().begin(), pairs_.by_key().end());
   const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
   const double box = config_.system.box_length;
-  // The pair list is filtered from the neighbour list (a wider skin, found with cells), which is
-  // rebuilt first when what is left of its skin no longer covers the pair list's: every pair
-  // outside it is still farther apart than skin_left(), so the filtered list misses none.
-  const double speed = largest_speed();  // the largest is the same in any order
+  const double speed = largest_speed();
   const double skin = pair_skin(r_max, speed);
-  if (from_cells || neighbors_.builds() == 0 || neighbors_.skin_left() * (1.0 - 1e-9) < skin) {
+  if (neighbors_due(from_cells)) {
     // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
     // particle are close in memory. Ids, history and results follow by key.
     if (steps_ >= next_reorder_step_) {
@@ -510,6 +516,15 @@ void Simulation::import_rows() {
   rows_grown_ = false;
 }
 
+void Simulation::export_positions() {
+  Particles& p = particles_;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double* r = packed_.data() + 12 * i;
+    p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2], p.radius[i] = r[3];
+    p.vx[i] = r[4], p.vy[i] = r[5], p.vz[i] = r[6];
+  }
+}
+
 void Simulation::export_rows() {
   Particles& p = particles_;
   const double density = config_.system.density;
@@ -827,12 +842,20 @@ void Simulation::take_step(bool defer_kick) {
 #pragma omp single
       {
         try {
-          if (rows_current_) export_rows();
           neighbors_.note_step(my_travel, factor);
+          // A filter alone (most rebuilds: the neighbour list lasts ~20 of them) re-orders no
+          // particle and reads only positions, radii and velocities, so the rows stay as they
+          // are; exporting and importing all of them cost 0.7% of a run.
+          if (rows_current_) export_positions();
+          const bool keep_rows = rows_current_ && !neighbors_due(false);
+          if (rows_current_ && !keep_rows) export_rows();
           rebuild_pairs(false);
           prepare_parts();
-          if (rows_apply()) import_rows();
-          else if (uses_packed_copy()) kernels::pack_particles(p.view(), n, packed_.data());
+          if (keep_rows && !rows_apply()) export_rows();
+          if (!rows_current_) {  // else the rows, unchanged, are still the particles' newest copy
+            if (rows_apply()) import_rows();
+            else if (uses_packed_copy()) kernels::pack_particles(p.view(), n, packed_.data());
+          }
         } catch (...) {
           failure = std::current_exception();
         }

@@ -162,6 +162,9 @@ class Simulation {
   // when what is left of its skin does not cover the pair list's (and the particles re-ordered
   // then, if kReorderInterval steps passed).
   void rebuild_pairs(bool from_cells);
+  // Whether rebuild_pairs(from_cells) rebuilds the neighbour list first (and so may re-order the
+  // particles): from the arrays' positions, radii and velocities.
+  bool neighbors_due(bool from_cells) const;
   // Clears kApartZeroed on every pair, for history or results that did not come from a contact
   // loop (a state from elsewhere, rows replaced by key, a caller's writes).
   void forget_zeroed_pairs();
@@ -224,6 +227,9 @@ class Simulation {
   bool rows_apply() const;  // whether this step keeps the particles in rows
   void import_rows();
   void export_rows();
+  // What a filter of the pair list reads (positions, radii, velocities) from the rows into the
+  // arrays; the rows stay the particles' newest copy.
+  void export_positions();
   std::array<std::vector<std::int32_t>, kParts> touching_;  // each part's pairs in contact, in storage order
   std::array<std::vector<std::int32_t>, kParts> touching_by_key_;  // the same in key order, when they differ
   aligned_vector<double> part_sums_;  // the second part's F and q sums: fx, fy, fz, tx, ty, tz, n each

@@ -127,23 +127,25 @@ void Simulation::replace_history(const std::vector<std::uint64_t>& keys, const C
   history_keyed_apart_ = true;
 }
 
-bool Simulation::neighbors_due(bool from_cells) const {
+bool Simulation::neighbors_due(bool from_cells, double skin) const {
   // The pair list is filtered from the neighbour list (a wider skin, found with cells), which is
   // rebuilt first when what is left of its skin no longer covers the pair list's: every pair
   // outside it is still farther apart than skin_left(), so the filtered list misses none.
-  const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
-  const double skin = pair_skin(r_max, largest_speed());  // the largest speed is the same in any order
   return from_cells || neighbors_.builds() == 0 || neighbors_.skin_left() * (1.0 - 1e-9) < skin;
+}
+
+double Simulation::largest_radius() const {
+  return *std::max_element(particles_.radius.begin(), particles_.radius.end());
 }
 
 void Simulation::rebuild_pairs(bool from_cells) {
   old_keys_.assign(pairs_.keys().begin(), pairs_.keys().end());
   old_by_key_.assign(pairs_.by_key().begin(), pairs_.by_key().end());
-  const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
+  const double r_max = largest_radius();
   const double box = config_.system.box_length;
-  const double speed = largest_speed();
+  const double speed = largest_speed();  // the largest is the same in any order
   const double skin = pair_skin(r_max, speed);
-  if (neighbors_due(from_cells)) {
+  if (neighbors_due(from_cells, skin)) {
     // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
     // particle are close in memory. Ids, history and results follow by key.
     if (steps_ >= next_reorder_step_) {
@@ -516,13 +518,16 @@ void Simulation::import_rows() {
   rows_grown_ = false;
 }
 
+namespace {
+// Particle i's position, radius and velocity from its row [x y z a][vx vy vz wx][wy wz . .].
+void positions_from_row(Particles& p, std::size_t i, const double* r) {
+  p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2], p.radius[i] = r[3];
+  p.vx[i] = r[4], p.vy[i] = r[5], p.vz[i] = r[6];
+}
+}  // namespace
+
 void Simulation::export_positions() {
-  Particles& p = particles_;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double* r = packed_.data() + 12 * i;
-    p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2], p.radius[i] = r[3];
-    p.vx[i] = r[4], p.vy[i] = r[5], p.vz[i] = r[6];
-  }
+  for (std::size_t i = 0; i < particles_.size(); ++i) positions_from_row(particles_, i, packed_.data() + 12 * i);
 }
 
 void Simulation::export_rows() {
@@ -530,8 +535,8 @@ void Simulation::export_rows() {
   const double density = config_.system.density;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double* r = packed_.data() + 12 * i;
-    p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2], p.radius[i] = r[3];
-    p.vx[i] = r[4], p.vy[i] = r[5], p.vz[i] = r[6], p.wx[i] = r[7], p.wy[i] = r[8], p.wz[i] = r[9];
+    positions_from_row(p, i, r);
+    p.wx[i] = r[7], p.wy[i] = r[8], p.wz[i] = r[9];
     p.inv_mass[i] = r[10], p.inv_inertia[i] = r[11];
     if (rows_grown_) p.mass[i] = grown_mass(density, r[3]);
     const double* f = force_rows_.data() + 8 * i;
@@ -847,7 +852,8 @@ void Simulation::take_step(bool defer_kick) {
           // particle and reads only positions, radii and velocities, so the rows stay as they
           // are; exporting and importing all of them cost 0.7% of a run.
           if (rows_current_) export_positions();
-          const bool keep_rows = rows_current_ && !neighbors_due(false);
+          const double skin = pair_skin(largest_radius(), largest_speed());
+          const bool keep_rows = rows_current_ && !neighbors_due(false, skin);
           if (rows_current_ && !keep_rows) export_rows();
           rebuild_pairs(false);
           prepare_parts();

@@ -163,8 +163,9 @@ class Simulation {
   // then, if kReorderInterval steps passed).
   void rebuild_pairs(bool from_cells);
   // Whether rebuild_pairs(from_cells) rebuilds the neighbour list first (and so may re-order the
-  // particles): from the arrays' positions, radii and velocities.
-  bool neighbors_due(bool from_cells) const;
+  // particles), for the pair list's skin (pair_skin of the arrays' largest radius and speed).
+  bool neighbors_due(bool from_cells, double skin) const;
+  double largest_radius() const;
   // Clears kApartZeroed on every pair, for history or results that did not come from a contact
   // loop (a state from elsewhere, rows replaced by key, a caller's writes).
   void forget_zeroed_pairs();

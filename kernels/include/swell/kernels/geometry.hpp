@@ -23,14 +23,17 @@ SWELL_INLINE Geometry<T> contact_geometry(const lanes::Vec3<T>& branch, const T&
                                           const T& inverse_radii, Lever lever) {
   Geometry<T> g;
   // d_ij = 2 a_i a_j / (a_i + a_j) and its inverse from the reciprocal of the radii alone, so
-  // that they (and the normal law's stiffness, which needs them) do not wait for the distance;
-  // the normal from the reciprocal of the distance. Halving is by multiplication (exact).
+  // that they (and the normal law's stiffness, which needs them) do not wait for the distance.
+  // The normal as r |r| / |r|^2: the division waits for |r|^2 only and runs alongside the
+  // square root, not after it (the steps 1.01-1.04 times as fast, docs/benchmarks.md,
+  // "Twenty-sixth session"). Halving is by multiplication (exact).
   const T sum = radius_i + radius_j, product = radius_i * radius_j;
   g.d_ij = T(2.0) * product * (product * inverse_radii);
   g.inverse_d_ij = T(0.5) * sum * (sum * inverse_radii);
-  g.distance = lanes::norm(branch);
+  const T squared = lanes::squared_norm(branch);
+  g.distance = lanes::sqrt(squared);
   g.overlap = sum - g.distance;
-  g.normal = branch * (T(1.0) / g.distance);
+  g.normal = branch * (g.distance * (T(1.0) / squared));
   g.lever_i = lanes::fnma(g.overlap, T(0.5), radius_i);  // the halving is exact: fused or not alike
   g.lever_j = lanes::fnma(g.overlap, T(0.5), radius_j);
   g.lever = lever == Lever::EffectiveDiameter ? g.d_ij : g.d_ij * T(0.5);

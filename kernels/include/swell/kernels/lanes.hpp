@@ -133,7 +133,8 @@ template <class T> T dot(const Vec3<T>& a, const Vec3<T>& b) {
 }
 // The distance's norm unfused, as the reference computes it: the overlap a_i + a_j - |r| cancels,
 // and a fused square would move it by a rounding of |r|, far more than one of delta.
-template <class T> T norm(const Vec3<T>& a) { return lanes::sqrt(a.x * a.x + a.y * a.y + a.z * a.z); }
+template <class T> T squared_norm(const Vec3<T>& a) { return a.x * a.x + a.y * a.y + a.z * a.z; }
+template <class T> T norm(const Vec3<T>& a) { return lanes::sqrt(squared_norm(a)); }
 template <class T> Vec3<T> cross(const Vec3<T>& a, const Vec3<T>& b) {
   return {lanes::fms(a.y, b.z, a.z * b.y), lanes::fms(a.z, b.x, a.x * b.z), lanes::fms(a.x, b.y, a.y * b.x)};
 }

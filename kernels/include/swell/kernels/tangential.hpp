@@ -96,13 +96,16 @@ SWELL_INLINE ModeLanes<T> trial_force(const lanes::Vec3<T>& spring, const lanes:
   return r;
 }
 
-// S6 on the lanes at the limit: the force cut to the dynamic limit, the spring to match.
+// S6 on the lanes at the limit: the force cut to the dynamic limit, the spring to match. The
+// scale limit / |f0| as (limit / |f0|^2) |f0|, so that its division and square root run side by
+// side.
 template <class T>
 SWELL_INLINE void coulomb_limit(ModeLanes<T>& m, lanes::Vec3<T>& spring, const lanes::Vec3<T>& velocity,
                                 const ModeConstants& p, const T& coulomb_normal_force) {
   const auto stick = !m.at_limit;
   const T limit = T(p.mu_dynamic) * coulomb_normal_force;
-  const T scale = limit / lanes::sqrt(lanes::select(stick, T(1.0), m.trial_sq));
+  const T trial_sq = lanes::select(stick, T(1.0), m.trial_sq);
+  const T scale = (limit / trial_sq) * lanes::sqrt(trial_sq);
   const lanes::Vec3<T> dynamic = m.force * scale;
   const lanes::Vec3<T> cut = lanes::fma(T(p.gamma), velocity, dynamic) * T(p.minus_inverse_k);
   m.force = lanes::select(stick, m.force, dynamic);

@@ -245,7 +245,12 @@ struct RowTerms {
 // arrays' two passes (add_second_particle_sums, then add_first_particle_sums), in their order,
 // with each pair's result columns read once. A form without the branch at a run's end (the
 // row chosen by masks, a scratch row elsewhere) was slower in the engine's steps
-// (docs/benchmarks.md, "Twenty-first session").
+// (docs/benchmarks.md, "Twenty-first session"). The touching pairs mostly come in runs of
+// consecutive rows (in the dense state 25 breaks in 5858 pairs), so the next pair is taken to be
+// the next row and checked against the list by a branch: the loads of a pair's results then wait
+// for no load of the list (the sum alone 1.05-1.13 times as fast, the steps 1.00-1.025:
+// docs/benchmarks.md, "Twenty-sixth session"). The empty asm keeps GCC from replacing the
+// guess by the list's value, which both branches hold.
 inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
                              const double* __restrict fx, const double* __restrict fy, const double* __restrict fz,
                              const double* __restrict tix, const double* __restrict tiy, const double* __restrict tiz,
@@ -255,22 +260,32 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
   const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
   auto pair = [](const double* a, const double* b) { return _mm_loadh_pd(_mm_load_sd(a), b); };
   RowTerms run;  // i's run so far
-  std::int32_t i = pi[list[0]];
-  for (std::size_t t = 0; t < count; ++t) {
-    const auto q = static_cast<std::size_t>(list[t]);
-    const std::int32_t next = t + 1 < count ? pi[list[t + 1]] : -1;
+  std::size_t q = static_cast<std::size_t>(list[0]);
+  std::int32_t i = pi[q];
+  // Pair k's terms; `next` is the first particle of the pair after it (-1 after the last).
+  auto add = [&](std::size_t k, std::int32_t next) __attribute__((always_inline)) {
     const __m256d force =
-        _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(fx + q, fy + q)), pair(fz + q, tix + q), 1);
-    // j's row: k - f as k + (-f), the same bits.
-    const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(tjx + q), 0x8);
-    RowTerms(to_j, pair(tjy + q, tjz + q)).add_to(rows + 8 * static_cast<std::size_t>(pj[q]));
-    run += RowTerms(force, pair(tiy + q, tiz + q));
+        _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(fx + k, fy + k)), pair(fz + k, tix + k), 1);
+    // j's row: r - f as r + (-f), the same bits.
+    const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(tjx + k), 0x8);
+    RowTerms(to_j, pair(tjy + k, tjz + k)).add_to(rows + 8 * static_cast<std::size_t>(pj[k]));
+    run += RowTerms(force, pair(tiy + k, tiz + k));
     if (next != i) {  // i's run ends here
       run.add_to(rows + 8 * static_cast<std::size_t>(i));
       run = RowTerms();
     }
     i = next;
+  };
+  for (const std::int32_t *l = list, *last = list + count - 1; l != last; ++l) {
+    std::size_t following = q + 1;
+    if (__builtin_expect(static_cast<std::size_t>(l[1]) != following, 0))
+      following = static_cast<std::size_t>(l[1]);
+    else
+      __asm__("" : "+r"(following));
+    add(q, pi[following]);
+    q = following;
   }
+  add(q, -1);
 }
 
 // Particles::resync_inverses on the rows, right after a growth step's first half: the masses

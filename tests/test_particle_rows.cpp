@@ -138,6 +138,57 @@ TEST(ParticleRows, FirstHalfFormsGiveTheSameBits) {
   }
 }
 
+// The ordered sum over the pairs as stored (rows_ordered_sum_stored, which the engine takes where
+// nearly every pair touches) adds the terms of the touching pairs into the rows in the order of
+// the list form, bit for bit: pairs in key order with runs of one and more pairs, apart pairs
+// first, last and between, whose results (NaN here) must be skipped, and all pairs apart.
+TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> value(-1.0, 1.0);
+  const std::size_t n = 40;
+  for (const double apart_share : {0.0, 0.1, 0.5, 1.0}) {
+    std::vector<std::int32_t> pi, pj;
+    for (std::int32_t i = 0; i < static_cast<std::int32_t>(n); ++i)
+      for (std::int32_t j = i + 1; j < static_cast<std::int32_t>(n); ++j)
+        if (random() % 7 == 0) pi.push_back(i), pj.push_back(j);
+    const std::size_t m = pi.size();
+    std::vector<std::vector<double>> terms(9, std::vector<double>(m));
+    std::vector<std::uint8_t> flags(m);
+    std::vector<std::int32_t> list;
+    for (std::size_t k = 0; k < m; ++k) {
+      const bool apart = k == 0 || k + 1 == m || std::uniform_real_distribution<double>(0.0, 1.0)(random) < apart_share;
+      flags[k] = apart ? swell::kernels::kApartZeroed : swell::kernels::kTouching;
+      for (auto& t : terms) t[k] = apart ? std::numeric_limits<double>::quiet_NaN() : value(random);
+      if (!apart) list.push_back(static_cast<std::int32_t>(k));
+    }
+    auto fresh_rows = [&] {
+      std::vector<double> rows(8 * n + 8);
+      for (std::size_t k = 0; k < 8 * n; ++k) rows[k] = (k % 8 < 6) ? value(random) : 0.0;
+      return rows;
+    };
+    // 64-byte aligned rows with the same starting values for both forms.
+    alignas(64) static double a[8 * 64], b[8 * 64];
+    const std::vector<double> start = fresh_rows();
+    std::memcpy(a, start.data(), 8 * n * sizeof(double)), std::memcpy(b, start.data(), 8 * n * sizeof(double));
+    const auto& t = terms;
+    swell::particle_rows::rows_ordered_sum(pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(), t[3].data(),
+                                           t[4].data(), t[5].data(), t[6].data(), t[7].data(), t[8].data(), list.data(),
+                                           list.size(), a);
+    swell::particle_rows::rows_ordered_sum_stored(pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(),
+                                                  t[3].data(), t[4].data(), t[5].data(), t[6].data(), t[7].data(),
+                                                  t[8].data(), flags.data(), swell::kernels::kTouching, 0, m, b);
+    for (std::size_t k = 0; k < 8 * n; ++k)
+      ASSERT_EQ(std::memcmp(&a[k], &b[k], sizeof(double)), 0)
+          << "apart share " << apart_share << ", particle " << k / 8 << " term " << k % 8 << ": " << a[k] << " and " << b[k];
+    if (apart_share == 1.0) {
+      EXPECT_EQ(std::memcmp(b, start.data(), 8 * n * sizeof(double)), 0);
+    }
+    if (apart_share == 0.1) {
+      EXPECT_GT(list.size(), m / 2);
+    }
+  }
+}
+
 // A non-finite velocity after the owed kick shows in the check, which the step turns into an error.
 TEST(ParticleRows, FirstHalfCheckSeesANonFiniteVelocity) {
   RandomRows rows(9, 3);

@@ -288,6 +288,42 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
   add(q, -1);
 }
 
+// rows_ordered_sum over the pairs [begin, end) as stored, which must be in key order, those
+// apart skipped by their flag (`touching`: the flag bit of a pair in contact): the same
+// additions in the same order, without the list. A run is added to its row where the next
+// touching pair starts another, before that pair's terms, which go to other rows (a pair's second
+// particle follows its first in key order, so it is never the particle of the run before).
+// Where nearly every pair touches (a dense packing) the branch that skips the others is
+// predicted, and each pair's loads wait for no load of a list (the sum 1.1-1.3 times as fast as
+// through the list, docs/benchmarks.md, "Twenty-sixth session").
+inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
+                                    const double* __restrict fx, const double* __restrict fy,
+                                    const double* __restrict fz, const double* __restrict tix,
+                                    const double* __restrict tiy, const double* __restrict tiz,
+                                    const double* __restrict tjx, const double* __restrict tjy,
+                                    const double* __restrict tjz, const std::uint8_t* __restrict flags,
+                                    std::uint8_t touching, std::size_t begin, std::size_t end,
+                                    double* __restrict rows) {
+  const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
+  auto pair = [](const double* a, const double* b) { return _mm_loadh_pd(_mm_load_sd(a), b); };
+  RowTerms run;  // the run of particle i so far
+  std::int32_t i = -1;
+  for (std::size_t k = begin; k < end; ++k) {
+    if (__builtin_expect((flags[k] & touching) == 0, 0)) continue;
+    if (pi[k] != i) {
+      if (i >= 0) run.add_to(rows + 8 * static_cast<std::size_t>(i));
+      run = RowTerms();
+      i = pi[k];
+    }
+    const __m256d force =
+        _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(fx + k, fy + k)), pair(fz + k, tix + k), 1);
+    const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(tjx + k), 0x8);
+    RowTerms(to_j, pair(tjy + k, tjz + k)).add_to(rows + 8 * static_cast<std::size_t>(pj[k]));
+    run += RowTerms(force, pair(tiy + k, tiz + k));
+  }
+  if (i >= 0) run.add_to(rows + 8 * static_cast<std::size_t>(i));
+}
+
 // Particles::resync_inverses on the rows, right after a growth step's first half: the masses
 // are those that step gives (grown_mass), as the arrays' resync reads them.
 inline void rows_resync_inverses(double* __restrict P, std::size_t begin, std::size_t end, double density) {

@@ -231,6 +231,7 @@ using particle_rows::grown_mass;
 #if defined(__AVX2__)
 using particle_rows::rows_first_half;
 using particle_rows::rows_ordered_sum;
+using particle_rows::rows_ordered_sum_stored;
 using particle_rows::rows_kick;
 using particle_rows::rows_resync_inverses;
 #endif
@@ -575,6 +576,13 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
 #if defined(__AVX2__)
   if (rows_current_) {
     const kernels::PairResultView& r = results;
+    // Without touching pairs behind the front, the front's in storage order are those of the
+    // list; where nearly all touch, the sum walks them as stored.
+    if (count > 0 && static_cast<std::size_t>(touching[count - 1]) < front_end && 8 * count >= 7 * (front_end - begin)) {
+      rows_ordered_sum_stored(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz,
+                              r.tjx, r.tjy, r.tjz, r.flags, kernels::kTouching, begin, front_end, force_rows_.data());
+      return largest;
+    }
     rows_ordered_sum(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy,
                      r.tjz, list, count, force_rows_.data());
     return largest;

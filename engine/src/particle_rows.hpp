@@ -237,6 +237,25 @@ struct RowTerms {
 #endif
 };
 
+// Pair k's terms of the ordered sum: those of its first particle [f ti] and of its second
+// [-f tj] (a row r gets r + (-f) for r - f, the same bits), from the result columns.
+struct PairTermColumns {
+  const double *__restrict fx, *__restrict fy, *__restrict fz;
+  const double *__restrict tix, *__restrict tiy, *__restrict tiz;
+  const double *__restrict tjx, *__restrict tjy, *__restrict tjz;
+};
+struct PairTermRows {
+  RowTerms first, second;
+};
+[[gnu::always_inline]] inline PairTermRows pair_terms(const PairTermColumns& c, std::size_t k) {
+  auto pair = [](const double* a, const double* b) { return _mm_loadh_pd(_mm_load_sd(a), b); };
+  const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
+  const __m256d force =
+      _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(c.fx + k, c.fy + k)), pair(c.fz + k, c.tix + k), 1);
+  const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(c.tjx + k), 0x8);
+  return {RowTerms(force, pair(c.tiy + k, c.tiz + k)), RowTerms(to_j, pair(c.tjy + k, c.tjz + k))};
+}
+
 // The ordered sum (Simulation::contact_part) into the force rows, in one pass over the touching
 // pairs in key order: each pair's terms of its second particle j (minus the force, its torque
 // tj) into j's row at once, and of its first particle (the force, ti) into a running sum that
@@ -257,19 +276,15 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
                              const double* __restrict tjx, const double* __restrict tjy, const double* __restrict tjz,
                              const std::int32_t* __restrict list, std::size_t count, double* __restrict rows) {
   if (count == 0) return;
-  const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
-  auto pair = [](const double* a, const double* b) { return _mm_loadh_pd(_mm_load_sd(a), b); };
+  const PairTermColumns columns{fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz};
   RowTerms run;  // i's run so far
   std::size_t q = static_cast<std::size_t>(list[0]);
   std::int32_t i = pi[q];
   // Pair k's terms; `next` is the first particle of the pair after it (-1 after the last).
   auto add = [&](std::size_t k, std::int32_t next) __attribute__((always_inline)) {
-    const __m256d force =
-        _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(fx + k, fy + k)), pair(fz + k, tix + k), 1);
-    // j's row: r - f as r + (-f), the same bits.
-    const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(tjx + k), 0x8);
-    RowTerms(to_j, pair(tjy + k, tjz + k)).add_to(rows + 8 * static_cast<std::size_t>(pj[k]));
-    run += RowTerms(force, pair(tiy + k, tiz + k));
+    const PairTermRows terms = pair_terms(columns, k);
+    terms.second.add_to(rows + 8 * static_cast<std::size_t>(pj[k]));
+    run += terms.first;
     if (next != i) {  // i's run ends here
       run.add_to(rows + 8 * static_cast<std::size_t>(i));
       run = RowTerms();
@@ -304,8 +319,7 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
                                     const double* __restrict tjz, const std::uint8_t* __restrict flags,
                                     std::uint8_t touching, std::size_t begin, std::size_t end,
                                     double* __restrict rows) {
-  const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
-  auto pair = [](const double* a, const double* b) { return _mm_loadh_pd(_mm_load_sd(a), b); };
+  const PairTermColumns columns{fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz};
   RowTerms run;  // the run of particle i so far
   std::int32_t i = -1;
   for (std::size_t k = begin; k < end; ++k) {
@@ -315,11 +329,9 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
       run = RowTerms();
       i = pi[k];
     }
-    const __m256d force =
-        _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(fx + k, fy + k)), pair(fz + k, tix + k), 1);
-    const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(tjx + k), 0x8);
-    RowTerms(to_j, pair(tjy + k, tjz + k)).add_to(rows + 8 * static_cast<std::size_t>(pj[k]));
-    run += RowTerms(force, pair(tiy + k, tiz + k));
+    const PairTermRows terms = pair_terms(columns, k);
+    terms.second.add_to(rows + 8 * static_cast<std::size_t>(pj[k]));
+    run += terms.first;
   }
   if (i >= 0) run.add_to(rows + 8 * static_cast<std::size_t>(i));
 }

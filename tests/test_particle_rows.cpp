@@ -138,6 +138,18 @@ TEST(ParticleRows, FirstHalfFormsGiveTheSameBits) {
   }
 }
 
+// A non-finite velocity after the owed kick shows in the check, which the step turns into an error.
+TEST(ParticleRows, FirstHalfCheckSeesANonFiniteVelocity) {
+  RandomRows rows(9, 3);
+  rows.forces[8 * 4 + 1] = std::numeric_limits<double>::infinity();
+  const auto f = swell::particle_rows::rows_first_half_avx512<true, true>(rows.particles, rows.forces, 0, 9, 0.3, 0.5, 0.7,
+                                                                          1.0, 0.2, 0.4);
+  EXPECT_FALSE(std::isfinite(f.owed_check));
+}
+#endif
+
+// The ordered sums on rows exist in builds with AVX2 (rows_ordered_sum's 256-bit form without AVX-512).
+#if defined(__AVX2__)
 // The ordered sum over the pairs as stored (rows_ordered_sum_stored, which the engine takes where
 // nearly every pair touches) adds the terms of the touching pairs into the rows in the order of
 // the list form, bit for bit: pairs in key order with runs of one and more pairs, apart pairs
@@ -187,15 +199,6 @@ TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
       EXPECT_GT(list.size(), m / 2);
     }
   }
-}
-
-// A non-finite velocity after the owed kick shows in the check, which the step turns into an error.
-TEST(ParticleRows, FirstHalfCheckSeesANonFiniteVelocity) {
-  RandomRows rows(9, 3);
-  rows.forces[8 * 4 + 1] = std::numeric_limits<double>::infinity();
-  const auto f = swell::particle_rows::rows_first_half_avx512<true, true>(rows.particles, rows.forces, 0, 9, 0.3, 0.5, 0.7,
-                                                                          1.0, 0.2, 0.4);
-  EXPECT_FALSE(std::isfinite(f.owed_check));
 }
 #endif
 

@@ -267,7 +267,7 @@ struct PairTermRows {
 // (docs/benchmarks.md, "Twenty-first session"). The touching pairs mostly come in runs of
 // consecutive rows (in the dense state 25 breaks in 5858 pairs), so the next pair is taken to be
 // the next row and checked against the list by a branch: the loads of a pair's results then wait
-// for no load of the list (the sum alone 1.05-1.13 times as fast, the steps 1.00-1.025:
+// for no load of the list (the sum alone 1.06-1.13 times as fast, the steps 1.00-1.025:
 // docs/benchmarks.md, "Twenty-sixth session"). The empty asm keeps GCC from replacing the
 // guess by the list's value, which both branches hold.
 inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
@@ -309,8 +309,8 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
 // touching pair starts another, before that pair's terms, which go to other rows (a pair's second
 // particle follows its first in key order, so it is never the particle of the run before).
 // Where nearly every pair touches (a dense packing) the branch that skips the others is
-// predicted, and each pair's loads wait for no load of a list (the sum 1.1-1.3 times as fast as
-// through the list, docs/benchmarks.md, "Twenty-sixth session").
+// predicted, and each pair's loads wait for no load of a list (the steps 1.00-1.04 times as fast
+// as with the guessing form, docs/benchmarks.md, "Twenty-sixth session").
 inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
                                     const double* __restrict fx, const double* __restrict fy,
                                     const double* __restrict fz, const double* __restrict tix,

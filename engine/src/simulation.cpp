@@ -134,17 +134,17 @@ bool Simulation::neighbors_due(bool from_cells, double skin) const {
   return from_cells || neighbors_.builds() == 0 || neighbors_.skin_left() * (1.0 - 1e-9) < skin;
 }
 
-double Simulation::largest_radius() const {
-  return *std::max_element(particles_.radius.begin(), particles_.radius.end());
+Simulation::ListScales Simulation::list_scales() const {
+  const double r_max = *std::max_element(particles_.radius.begin(), particles_.radius.end());
+  const double speed = largest_speed();  // the largest is the same in any order
+  return {r_max, speed, pair_skin(r_max, speed)};
 }
 
-void Simulation::rebuild_pairs(bool from_cells) {
+void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales) {
   old_keys_.assign(pairs_.keys().begin(), pairs_.keys().end());
   old_by_key_.assign(pairs_.by_key().begin(), pairs_.by_key().end());
-  const double r_max = largest_radius();
+  const auto [r_max, speed, skin] = scales;
   const double box = config_.system.box_length;
-  const double speed = largest_speed();  // the largest is the same in any order
-  const double skin = pair_skin(r_max, speed);
   if (neighbors_due(from_cells, skin)) {
     // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
     // particle are close in memory. Ids, history and results follow by key.
@@ -860,10 +860,10 @@ void Simulation::take_step(bool defer_kick) {
           // particle and reads only positions, radii and velocities, so the rows stay as they
           // are; exporting and importing all of them cost 0.7% of a run.
           if (rows_current_) export_positions();
-          const double skin = pair_skin(largest_radius(), largest_speed());
-          const bool keep_rows = rows_current_ && !neighbors_due(false, skin);
-          if (rows_current_ && !keep_rows) export_rows();
-          rebuild_pairs(false);
+          const ListScales scales = list_scales();
+          const bool keep_rows = rows_current_ && !neighbors_due(false, scales.skin);
+          if (rows_current_ && !keep_rows) export_rows();  // the same positions, radii and speeds
+          rebuild_pairs(false, scales);
           prepare_parts();
           if (keep_rows && !rows_apply()) export_rows();
           if (!rows_current_) {  // else the rows, unchanged, are still the particles' newest copy

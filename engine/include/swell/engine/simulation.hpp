@@ -161,11 +161,18 @@ class Simulation {
   // The pair list from the neighbour list, which is rebuilt from cells first when from_cells or
   // when what is left of its skin does not cover the pair list's (and the particles re-ordered
   // then, if kReorderInterval steps passed).
-  void rebuild_pairs(bool from_cells);
+  void rebuild_pairs(bool from_cells) { rebuild_pairs(from_cells, list_scales()); }
+  // The arrays' largest radius and speed, and the pair list's skin from them (pair_skin).
+  struct ListScales {
+    double r_max, speed, skin;
+  };
+  ListScales list_scales() const;
+  // rebuild_pairs for scales the caller has just taken (list_scales), so that a step that asked
+  // neighbors_due first does not scan the particles again.
+  void rebuild_pairs(bool from_cells, const ListScales& scales);
   // Whether rebuild_pairs(from_cells) rebuilds the neighbour list first (and so may re-order the
-  // particles), for the pair list's skin (pair_skin of the arrays' largest radius and speed).
+  // particles), for the pair list's skin.
   bool neighbors_due(bool from_cells, double skin) const;
-  double largest_radius() const;
   // Clears kApartZeroed on every pair, for history or results that did not come from a contact
   // loop (a state from elsewhere, rows replaced by key, a caller's writes).
   void forget_zeroed_pairs();

@@ -158,7 +158,11 @@ TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
   std::mt19937_64 random(7);
   std::uniform_real_distribution<double> value(-1.0, 1.0);
   const std::size_t n = 40;
-  for (const double apart_share : {0.0, 0.1, 0.5, 1.0}) {
+  // Windows [begin, end) that start and end inside a block of eight pairs (the stored form takes
+  // eight that all touch at a time) and the whole list; a share of 0.02 puts an apart pair in
+  // some blocks and not in others.
+  for (const double apart_share : {0.0, 0.02, 0.1, 0.5, 1.0})
+  for (const std::size_t trim : {std::size_t{0}, std::size_t{3}}) {
     std::vector<std::int32_t> pi, pj;
     for (std::int32_t i = 0; i < static_cast<std::int32_t>(n); ++i)
       for (std::int32_t j = i + 1; j < static_cast<std::int32_t>(n); ++j)
@@ -167,11 +171,13 @@ TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
     std::vector<std::vector<double>> terms(9, std::vector<double>(m));
     std::vector<std::uint8_t> flags(m);
     std::vector<std::int32_t> list;
+    const std::size_t begin = trim, end = m - trim;
     for (std::size_t k = 0; k < m; ++k) {
       const bool apart = k == 0 || k + 1 == m || std::uniform_real_distribution<double>(0.0, 1.0)(random) < apart_share;
-      flags[k] = apart ? swell::kernels::kApartZeroed : swell::kernels::kTouching;
+      // Other flag bits beside kTouching, as the kernel sets them, must not matter.
+      flags[k] = apart ? swell::kernels::kApartZeroed : (swell::kernels::kTouching | (k % 3 == 0 ? swell::kernels::kSliding : 0));
       for (auto& t : terms) t[k] = apart ? std::numeric_limits<double>::quiet_NaN() : value(random);
-      if (!apart) list.push_back(static_cast<std::int32_t>(k));
+      if (!apart && k >= begin && k < end) list.push_back(static_cast<std::int32_t>(k));
     }
     auto fresh_rows = [&] {
       std::vector<double> rows(8 * n + 8);
@@ -188,10 +194,30 @@ TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
                                            list.size(), a);
     swell::particle_rows::rows_ordered_sum_stored(pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(),
                                                   t[3].data(), t[4].data(), t[5].data(), t[6].data(), t[7].data(),
-                                                  t[8].data(), flags.data(), swell::kernels::kTouching, 0, m, b);
-    for (std::size_t k = 0; k < 8 * n; ++k)
-      ASSERT_EQ(std::memcmp(&a[k], &b[k], sizeof(double)), 0)
-          << "apart share " << apart_share << ", particle " << k / 8 << " term " << k % 8 << ": " << a[k] << " and " << b[k];
+                                                  t[8].data(), flags.data(), swell::kernels::kTouching, begin, end, b);
+    // The arrays' two passes (Simulation's add_second_particle_sums, add_first_particle_sums),
+    // written out plainly: each form, whichever way it reads the pairs, must give their bits.
+    std::vector<double> plain = start;
+    for (const std::int32_t k : list) {
+      double* row = plain.data() + 8 * static_cast<std::size_t>(pj[k]);
+      for (int d = 0; d < 3; ++d) row[d] += -t[d][k];
+      for (int d = 3; d < 6; ++d) row[d] += t[d + 3][k];
+    }
+    for (std::size_t u = 0; u < list.size();) {
+      const std::int32_t i = pi[list[u]];
+      double run[6] = {0, 0, 0, 0, 0, 0};
+      for (; u < list.size() && pi[list[u]] == i; ++u)
+        for (int d = 0; d < 6; ++d) run[d] += t[d][list[u]];
+      for (int d = 0; d < 6; ++d) plain[8 * static_cast<std::size_t>(i) + d] += run[d];
+    }
+    for (std::size_t k = 0; k < 8 * n; ++k) {
+      ASSERT_EQ(std::memcmp(&a[k], &plain[k], sizeof(double)), 0)
+          << "list form, apart share " << apart_share << ", pairs [" << begin << ", " << end << "), particle " << k / 8
+          << " term " << k % 8 << ": " << a[k] << " and " << plain[k];
+      ASSERT_EQ(std::memcmp(&b[k], &plain[k], sizeof(double)), 0)
+          << "stored form, apart share " << apart_share << ", pairs [" << begin << ", " << end << "), particle "
+          << k / 8 << " term " << k % 8 << ": " << b[k] << " and " << plain[k];
+    }
     if (apart_share == 1.0) {
       EXPECT_EQ(std::memcmp(b, start.data(), 8 * n * sizeof(double)), 0);
     }

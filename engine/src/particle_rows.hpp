@@ -116,6 +116,15 @@ FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std:
 // -Wmaybe-uninitialized reports.
 inline __m256d low_half(__m512d x) { return __builtin_shufflevector(x, x, 0, 1, 2, 3); }
 inline __m512d joined(__m256d a, __m256d b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
+inline __m512d unpack_low(__m512d a, __m512d b) { return __builtin_shufflevector(a, b, 0, 8, 2, 10, 4, 12, 6, 14); }
+inline __m512d unpack_high(__m512d a, __m512d b) { return __builtin_shufflevector(a, b, 1, 9, 3, 11, 5, 13, 7, 15); }
+// The even or odd 128-bit quarters of a, then those of b.
+inline __m512d even_quarters(__m512d a, __m512d b) {
+  return __builtin_shufflevector(a, b, 0, 1, 4, 5, 8, 9, 12, 13);
+}
+inline __m512d odd_quarters(__m512d a, __m512d b) {
+  return __builtin_shufflevector(a, b, 2, 3, 6, 7, 10, 11, 14, 15);
+}
 
 // rows_first_half_avx2 with one particle a 512-bit vector: [vx vy vz wx wy wz im ii] is one
 // unaligned load (rows are 12 doubles), and the force row [fx fy fz tx ty tz 0 0] another, so
@@ -256,6 +265,84 @@ struct PairTermRows {
   return {RowTerms(force, pair(c.tiy + k, c.tiz + k)), RowTerms(to_j, pair(c.tjy + k, c.tjz + k))};
 }
 
+// The ordered sum over pairs in key order, pair by pair or eight at a time (for
+// rows_ordered_sum_stored below): the run of a first particle i is added to i's row where the
+// next pair of another first particle starts (before that pair's terms, which go to other rows:
+// a pair's second particle follows its first in key order, so it is never the particle of the
+// run before), and each pair's terms of its second particle j, minus the force and its torque
+// tj, go into j's row at once. Pairs are keyed (id_i, id_j) with id_i < id_j, so all of i's
+// second-particle terms come before its run: the additions are those of the arrays' two passes
+// (add_second_particle_sums, then add_first_particle_sums), in their order, with each pair's
+// result columns read once. (The list form, rows_ordered_sum, was 1.5-3% slower a step at
+// nu = 0.2 and in the loose state written with this class, and slower still with its blocks:
+// docs/benchmarks.md, "Twenty-seventh session".)
+class OrderedSum {
+ public:
+  OrderedSum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj, const PairTermColumns& columns,
+             double* __restrict rows)
+      : pi_(pi), pj_(pj), columns_(columns), rows_(rows) {}
+  // Pair k, in contact.
+  [[gnu::always_inline]] void pair(std::size_t k) {
+    start(k);
+    const PairTermRows terms = pair_terms(columns_, k);
+    terms.second.add_to(rows_ + 8 * static_cast<std::size_t>(pj_[k]));
+    run_ += terms.first;
+  }
+#if defined(__AVX512F__)
+  // Pairs k..k+7, all in contact. Their nine columns are loaded as vectors and transposed into
+  // one row per pair, [fx fy fz tix tiy tiz tjx tjy], with 24 shuffles, in place of nine scalar
+  // loads and their inserts a pair. A row is i's terms in lanes 0-5 (added under a mask, so that
+  // the run's lanes 6 and 7 stay zero); one permute with the tjz column and a sign flip make j's,
+  // [-fx -fy -fz tjx tjy tjz 0 0]. Lane for lane these are pair_terms' rows: the same bits.
+  [[gnu::always_inline]] void eight(std::size_t k) {
+    const PairTermColumns& c = columns_;
+    auto at = [k](const double* column) __attribute__((always_inline)) { return _mm512_loadu_pd(column + k); };
+    const __m512d t0 = unpack_low(at(c.fx), at(c.fy)), t1 = unpack_high(at(c.fx), at(c.fy));
+    const __m512d t2 = unpack_low(at(c.fz), at(c.tix)), t3 = unpack_high(at(c.fz), at(c.tix));
+    const __m512d t4 = unpack_low(at(c.tiy), at(c.tiz)), t5 = unpack_high(at(c.tiy), at(c.tiz));
+    const __m512d t6 = unpack_low(at(c.tjx), at(c.tjy)), t7 = unpack_high(at(c.tjx), at(c.tjy));
+    const __m512d last = at(c.tjz);
+    const __m512d u0 = even_quarters(t0, t2), u1 = odd_quarters(t0, t2);
+    const __m512d u2 = even_quarters(t1, t3), u3 = odd_quarters(t1, t3);
+    const __m512d u4 = even_quarters(t4, t6), u5 = odd_quarters(t4, t6);
+    const __m512d u6 = even_quarters(t5, t7), u7 = odd_quarters(t5, t7);
+    const __m512d row[8] = {even_quarters(u0, u4), even_quarters(u2, u6), even_quarters(u1, u5), even_quarters(u3, u7),
+                            odd_quarters(u0, u4),  odd_quarters(u2, u6),  odd_quarters(u1, u5),  odd_quarters(u3, u7)};
+    const __m512i negate_force = _mm512_setr_epi64(INT64_MIN, INT64_MIN, INT64_MIN, 0, 0, 0, 0, 0);
+    auto lane = [&](std::size_t l) __attribute__((always_inline)) {
+      start(k + l);
+      run_.v = _mm512_mask_add_pd(run_.v, 0x3F, run_.v, row[l]);
+      const __m512i pick = _mm512_setr_epi64(0, 1, 2, 6, 7, 8 + static_cast<long long>(l), 0, 0);
+      const __m512d to_j = _mm512_castsi512_pd(
+          _mm512_xor_si512(_mm512_castpd_si512(_mm512_maskz_permutex2var_pd(0x3F, row[l], pick, last)), negate_force));
+      double* j = rows_ + 8 * static_cast<std::size_t>(pj_[k + l]);
+      _mm512_store_pd(j, _mm512_add_pd(_mm512_load_pd(j), to_j));
+    };
+    lane(0), lane(1), lane(2), lane(3), lane(4), lane(5), lane(6), lane(7);
+  }
+#endif
+  // The last run into its row.
+  void finish() {
+    if (i_ >= 0) run_.add_to(rows_ + 8 * static_cast<std::size_t>(i_));
+    i_ = -1;
+  }
+
+ private:
+  [[gnu::always_inline]] void start(std::size_t k) {
+    if (pi_[k] != i_) {
+      if (i_ >= 0) run_.add_to(rows_ + 8 * static_cast<std::size_t>(i_));
+      run_ = RowTerms();
+      i_ = pi_[k];
+    }
+  }
+  const std::int32_t* __restrict pi_;
+  const std::int32_t* __restrict pj_;
+  PairTermColumns columns_;
+  double* __restrict rows_;
+  RowTerms run_;        // the run of particle i_ so far
+  std::int32_t i_ = -1;  // none yet
+};
+
 // The ordered sum (Simulation::contact_part) into the force rows, in one pass over the touching
 // pairs in key order: each pair's terms of its second particle j (minus the force, its torque
 // tj) into j's row at once, and of its first particle (the force, ti) into a running sum that
@@ -305,12 +392,10 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
 
 // rows_ordered_sum over the pairs [begin, end) as stored, which must be in key order, those
 // apart skipped by their flag (`touching`: the flag bit of a pair in contact): the same
-// additions in the same order, without the list. A run is added to its row where the next
-// touching pair starts another, before that pair's terms, which go to other rows (a pair's second
-// particle follows its first in key order, so it is never the particle of the run before).
-// Where nearly every pair touches (a dense packing) the branch that skips the others is
-// predicted, and each pair's loads wait for no load of a list (the steps 1.00-1.04 times as fast
-// as with the guessing form, docs/benchmarks.md, "Twenty-sixth session").
+// additions in the same order, without the list. Where nearly every pair touches (a dense
+// packing) the branch that skips the others is predicted, and each pair's loads wait for no
+// load of a list (the steps 1.00-1.04 times as fast as with the guessing form,
+// docs/benchmarks.md, "Twenty-sixth session"). Eight pairs that all touch go as one block.
 inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
                                     const double* __restrict fx, const double* __restrict fy,
                                     const double* __restrict fz, const double* __restrict tix,
@@ -319,21 +404,25 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
                                     const double* __restrict tjz, const std::uint8_t* __restrict flags,
                                     std::uint8_t touching, std::size_t begin, std::size_t end,
                                     double* __restrict rows) {
-  const PairTermColumns columns{fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz};
-  RowTerms run;  // the run of particle i so far
-  std::int32_t i = -1;
-  for (std::size_t k = begin; k < end; ++k) {
-    if (__builtin_expect((flags[k] & touching) == 0, 0)) continue;
-    if (pi[k] != i) {
-      if (i >= 0) run.add_to(rows + 8 * static_cast<std::size_t>(i));
-      run = RowTerms();
-      i = pi[k];
+  OrderedSum sum(pi, pj, {fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz}, rows);
+  auto one = [&](std::size_t k) __attribute__((always_inline)) {
+    if (__builtin_expect((flags[k] & touching) != 0, 1)) sum.pair(k);
+  };
+  std::size_t k = begin;
+#if defined(__AVX512F__)
+  const std::uint64_t all_touch = 0x0101010101010101ULL * touching;
+  for (; k + 8 <= end; k += 8) {
+    std::uint64_t eight_flags;
+    std::memcpy(&eight_flags, flags + k, 8);
+    if (__builtin_expect((eight_flags & all_touch) == all_touch, 1)) {
+      sum.eight(k);
+    } else {
+      for (std::size_t l = 0; l < 8; ++l) one(k + l);
     }
-    const PairTermRows terms = pair_terms(columns, k);
-    terms.second.add_to(rows + 8 * static_cast<std::size_t>(pj[k]));
-    run += terms.first;
   }
-  if (i >= 0) run.add_to(rows + 8 * static_cast<std::size_t>(i));
+#endif
+  for (; k < end; ++k) one(k);
+  sum.finish();
 }
 
 // Particles::resync_inverses on the rows, right after a growth step's first half: the masses

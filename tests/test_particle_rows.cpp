@@ -2,6 +2,7 @@
 // run with the rows and the same run in the arrays end in the same state, step for step.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -14,6 +15,8 @@
 #include "particles_compare.hpp"
 #include "swell/engine/config.hpp"
 #include "swell/engine/simulation.hpp"
+#include "swell/kernels/params.hpp"
+#include "swell/kernels/touching_list.hpp"
 
 namespace {
 
@@ -151,80 +154,120 @@ TEST(ParticleRows, FirstHalfCheckSeesANonFiniteVelocity) {
 // The ordered sums on rows exist in builds with AVX2 (rows_ordered_sum's 256-bit form without AVX-512).
 #if defined(__AVX2__)
 // The ordered sum over the pairs as stored (rows_ordered_sum_stored, which the engine takes where
-// nearly every pair touches) adds the terms of the touching pairs into the rows in the order of
-// the list form, bit for bit: pairs in key order with runs of one and more pairs, apart pairs
-// first, last and between, whose results (NaN here) must be skipped, and all pairs apart.
+// nearly every pair of the front touches) and the list form both add the terms of the touching
+// pairs into the rows in the order of the arrays' two passes, bit for bit: pairs in key order
+// with runs of one and more pairs, apart pairs first, last and between, whose results (NaN here)
+// must be skipped, all pairs apart, windows that start and end inside a block of eight, and
+// pairs stored as a front and a rest behind it (each in key order, as PairList::arrange leaves
+// them), merged by their places in key order.
 TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
   std::mt19937_64 random(7);
-  std::uniform_real_distribution<double> value(-1.0, 1.0);
+  std::uniform_real_distribution<double> value(-1.0, 1.0), uniform(0.0, 1.0);
   const std::size_t n = 40;
-  // Windows [begin, end) that start and end inside a block of eight pairs (the stored form takes
-  // eight that all touch at a time) and the whole list; a share of 0.02 puts an apart pair in
-  // some blocks and not in others.
-  for (const double apart_share : {0.0, 0.02, 0.1, 0.5, 1.0})
-  for (const std::size_t trim : {std::size_t{0}, std::size_t{3}}) {
-    std::vector<std::int32_t> pi, pj;
-    for (std::int32_t i = 0; i < static_cast<std::int32_t>(n); ++i)
-      for (std::int32_t j = i + 1; j < static_cast<std::int32_t>(n); ++j)
-        if (random() % 7 == 0) pi.push_back(i), pj.push_back(j);
-    const std::size_t m = pi.size();
-    std::vector<std::vector<double>> terms(9, std::vector<double>(m));
-    std::vector<std::uint8_t> flags(m);
-    std::vector<std::int32_t> list;
-    const std::size_t begin = trim, end = m - trim;
-    for (std::size_t k = 0; k < m; ++k) {
-      const bool apart = k == 0 || k + 1 == m || std::uniform_real_distribution<double>(0.0, 1.0)(random) < apart_share;
-      // Other flag bits beside kTouching, as the kernel sets them, must not matter.
-      flags[k] = apart ? swell::kernels::kApartZeroed : (swell::kernels::kTouching | (k % 3 == 0 ? swell::kernels::kSliding : 0));
-      for (auto& t : terms) t[k] = apart ? std::numeric_limits<double>::quiet_NaN() : value(random);
-      if (!apart && k >= begin && k < end) list.push_back(static_cast<std::int32_t>(k));
-    }
-    auto fresh_rows = [&] {
-      std::vector<double> rows(8 * n + 8);
-      for (std::size_t k = 0; k < 8 * n; ++k) rows[k] = (k % 8 < 6) ? value(random) : 0.0;
-      return rows;
-    };
-    // 64-byte aligned rows with the same starting values for both forms.
-    alignas(64) static double a[8 * 64], b[8 * 64];
-    const std::vector<double> start = fresh_rows();
-    std::memcpy(a, start.data(), 8 * n * sizeof(double)), std::memcpy(b, start.data(), 8 * n * sizeof(double));
-    const auto& t = terms;
-    swell::particle_rows::rows_ordered_sum(pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(), t[3].data(),
-                                           t[4].data(), t[5].data(), t[6].data(), t[7].data(), t[8].data(), list.data(),
-                                           list.size(), a);
-    swell::particle_rows::rows_ordered_sum_stored(pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(),
-                                                  t[3].data(), t[4].data(), t[5].data(), t[6].data(), t[7].data(),
-                                                  t[8].data(), flags.data(), swell::kernels::kTouching, begin, end, b);
-    // The arrays' two passes (Simulation's add_second_particle_sums, add_first_particle_sums),
-    // written out plainly: each form, whichever way it reads the pairs, must give their bits.
-    std::vector<double> plain = start;
-    for (const std::int32_t k : list) {
-      double* row = plain.data() + 8 * static_cast<std::size_t>(pj[k]);
-      for (int d = 0; d < 3; ++d) row[d] += -t[d][k];
-      for (int d = 3; d < 6; ++d) row[d] += t[d + 3][k];
-    }
-    for (std::size_t u = 0; u < list.size();) {
-      const std::int32_t i = pi[list[u]];
-      double run[6] = {0, 0, 0, 0, 0, 0};
-      for (; u < list.size() && pi[list[u]] == i; ++u)
-        for (int d = 0; d < 6; ++d) run[d] += t[d][list[u]];
-      for (int d = 0; d < 6; ++d) plain[8 * static_cast<std::size_t>(i) + d] += run[d];
-    }
-    for (std::size_t k = 0; k < 8 * n; ++k) {
-      ASSERT_EQ(std::memcmp(&a[k], &plain[k], sizeof(double)), 0)
-          << "list form, apart share " << apart_share << ", pairs [" << begin << ", " << end << "), particle " << k / 8
-          << " term " << k % 8 << ": " << a[k] << " and " << plain[k];
-      ASSERT_EQ(std::memcmp(&b[k], &plain[k], sizeof(double)), 0)
-          << "stored form, apart share " << apart_share << ", pairs [" << begin << ", " << end << "), particle "
-          << k / 8 << " term " << k % 8 << ": " << b[k] << " and " << plain[k];
-    }
-    if (apart_share == 1.0) {
-      EXPECT_EQ(std::memcmp(b, start.data(), 8 * n * sizeof(double)), 0);
-    }
-    if (apart_share == 0.1) {
-      EXPECT_GT(list.size(), m / 2);
-    }
-  }
+  int cases = 0;
+  for (const double behind_share : {0.0, 0.1, 0.3})
+    for (const double apart_share : {0.0, 0.02, 0.1, 0.5, 1.0})
+      for (const std::size_t trim : {std::size_t{0}, std::size_t{3}}) {
+        if (behind_share > 0.0 && trim > 0) continue;  // a window is part of a front in the engine
+        // Pairs in key order: their particles, terms (nine columns) and flags.
+        std::vector<std::int32_t> key_i, key_j;
+        for (std::int32_t i = 0; i < static_cast<std::int32_t>(n); ++i)
+          for (std::int32_t j = i + 1; j < static_cast<std::int32_t>(n); ++j)
+            if (random() % 7 == 0) key_i.push_back(i), key_j.push_back(j);
+        const std::size_t m = key_i.size();
+        std::vector<std::vector<double>> key_terms(9, std::vector<double>(m));
+        std::vector<std::uint8_t> key_flags(m);
+        std::vector<bool> behind(m);
+        for (std::size_t k = 0; k < m; ++k) {
+          const bool apart = k == 0 || k + 1 == m || uniform(random) < apart_share;
+          // Other flag bits beside kTouching, as the kernel sets them, must not matter.
+          key_flags[k] = apart ? swell::kernels::kApartZeroed
+                               : (swell::kernels::kTouching | (k % 3 == 0 ? swell::kernels::kSliding : 0));
+          for (auto& t : key_terms) t[k] = apart ? std::numeric_limits<double>::quiet_NaN() : value(random);
+          behind[k] = uniform(random) < behind_share;
+        }
+        // Stored: the front, then the rest, each in key order; rank[slot] is the slot's key place.
+        std::vector<std::int32_t> pi, pj, rank;
+        std::vector<std::vector<double>> t(9);
+        std::vector<std::uint8_t> flags;
+        for (const bool back : {false, true})
+          for (std::size_t k = 0; k < m; ++k) {
+            if (behind[k] != back) continue;
+            pi.push_back(key_i[k]), pj.push_back(key_j[k]), flags.push_back(key_flags[k]);
+            rank.push_back(static_cast<std::int32_t>(k));
+            for (int d = 0; d < 9; ++d) t[d].push_back(key_terms[d][k]);
+          }
+        const auto front = static_cast<std::size_t>(std::count(behind.begin(), behind.end(), false));
+        const std::size_t begin = trim, front_end = front - trim, end = behind_share > 0.0 ? m : front_end;
+        std::vector<std::int32_t> list;  // the touching slots, ascending
+        for (std::size_t q = begin; q < end; ++q)
+          if (flags[q] & swell::kernels::kTouching) list.push_back(static_cast<std::int32_t>(q));
+        const std::size_t in_front =
+            static_cast<std::size_t>(std::lower_bound(list.begin(), list.end(), front_end) - list.begin());
+        std::vector<std::int32_t> merged_storage(list.size() + 1);
+        const std::int32_t* merged = swell::kernels::touching_in_key_order(
+            list.data(), list.size(), static_cast<std::int32_t>(front_end), rank.data(), merged_storage.data());
+        auto fresh_rows = [&] {
+          std::vector<double> rows(8 * n + 8);
+          for (std::size_t k = 0; k < 8 * n; ++k) rows[k] = (k % 8 < 6) ? value(random) : 0.0;
+          return rows;
+        };
+        // 64-byte aligned rows with the same starting values for both forms.
+        alignas(64) static double a[8 * 64], b[8 * 64];
+        const std::vector<double> start = fresh_rows();
+        std::memcpy(a, start.data(), 8 * n * sizeof(double)), std::memcpy(b, start.data(), 8 * n * sizeof(double));
+        swell::particle_rows::rows_ordered_sum(pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(),
+                                               t[3].data(), t[4].data(), t[5].data(), t[6].data(), t[7].data(),
+                                               t[8].data(), merged, list.size(), a);
+        swell::particle_rows::rows_ordered_sum_stored(
+            pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(), t[3].data(), t[4].data(), t[5].data(),
+            t[6].data(), t[7].data(), t[8].data(), flags.data(), swell::kernels::kTouching, begin, front_end,
+            list.data() + in_front, list.size() - in_front, rank.data(), b);
+        // The arrays' two passes (Simulation's add_second_particle_sums, add_first_particle_sums),
+        // written out plainly over the touching pairs in key order.
+        std::vector<std::int32_t> by_key;
+        for (std::size_t k = 0; k < m; ++k) {
+          const auto q = static_cast<std::size_t>(std::find(rank.begin(), rank.end(), k) - rank.begin());
+          if (q >= begin && q < end && (flags[q] & swell::kernels::kTouching)) by_key.push_back(static_cast<std::int32_t>(q));
+        }
+        ASSERT_EQ(by_key.size(), list.size());
+        std::vector<double> plain = start;
+        for (const std::int32_t q : by_key) {
+          double* row = plain.data() + 8 * static_cast<std::size_t>(pj[q]);
+          for (int d = 0; d < 3; ++d) row[d] += -t[d][q];
+          for (int d = 3; d < 6; ++d) row[d] += t[d + 3][q];
+        }
+        for (std::size_t u = 0; u < by_key.size();) {
+          const std::int32_t i = pi[by_key[u]];
+          double run[6] = {0, 0, 0, 0, 0, 0};
+          for (; u < by_key.size() && pi[by_key[u]] == i; ++u)
+            for (int d = 0; d < 6; ++d) run[d] += t[d][by_key[u]];
+          for (int d = 0; d < 6; ++d) plain[8 * static_cast<std::size_t>(i) + d] += run[d];
+        }
+        const auto where = [&] {
+          return testing::Message() << "behind share " << behind_share << ", apart share " << apart_share
+                                    << ", front [" << begin << ", " << front_end << ") of " << end << " pairs";
+        };
+        for (std::size_t k = 0; k < 8 * n; ++k) {
+          ASSERT_EQ(std::memcmp(&a[k], &plain[k], sizeof(double)), 0)
+              << "list form, " << where() << ", particle " << k / 8 << " term " << k % 8 << ": " << a[k] << " and "
+              << plain[k];
+          ASSERT_EQ(std::memcmp(&b[k], &plain[k], sizeof(double)), 0)
+              << "stored form, " << where() << ", particle " << k / 8 << " term " << k % 8 << ": " << b[k] << " and "
+              << plain[k];
+        }
+        if (apart_share == 1.0) {
+          EXPECT_EQ(std::memcmp(b, start.data(), 8 * n * sizeof(double)), 0);
+        }
+        if (apart_share <= 0.1) {
+          EXPECT_GT(list.size(), m / 2) << where();
+        }
+        if (behind_share > 0.0 && apart_share < 1.0) {
+          EXPECT_LT(in_front, list.size()) << where();  // some touching pairs lie behind the front
+        }
+        ++cases;
+      }
+  EXPECT_EQ(cases, 20);
 }
 #endif
 

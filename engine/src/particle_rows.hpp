@@ -391,11 +391,14 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
 }
 
 // rows_ordered_sum over the pairs [begin, end) as stored, which must be in key order, those
-// apart skipped by their flag (`touching`: the flag bit of a pair in contact): the same
-// additions in the same order, without the list. Where nearly every pair touches (a dense
-// packing) the branch that skips the others is predicted, and each pair's loads wait for no
-// load of a list (the steps 1.00-1.04 times as fast as with the guessing form,
-// docs/benchmarks.md, "Twenty-sixth session"). Eight pairs that all touch go as one block.
+// apart skipped by their flag (`touching`: the flag bit of a pair in contact), and the
+// `behind_count` touching pairs `behind` (ascending slots past `end`, also in key order) merged
+// in by their places in key order, `rank` (PairList::key_rank; unread without pairs behind): the
+// same additions in the same order, without the merged list. Where nearly every pair touches
+// the branch that skips the others is predicted, and each pair's loads wait for no load of a
+// list (the steps 1.00-1.04 times as fast as with the guessing form, docs/benchmarks.md,
+// "Twenty-sixth session"). Eight pairs that all touch, with no pair from behind among them, go
+// as one block.
 inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
                                     const double* __restrict fx, const double* __restrict fy,
                                     const double* __restrict fz, const double* __restrict tix,
@@ -403,9 +406,20 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
                                     const double* __restrict tjx, const double* __restrict tjy,
                                     const double* __restrict tjz, const std::uint8_t* __restrict flags,
                                     std::uint8_t touching, std::size_t begin, std::size_t end,
-                                    double* __restrict rows) {
+                                    const std::int32_t* __restrict behind, std::size_t behind_count,
+                                    const std::int32_t* __restrict rank, double* __restrict rows) {
   OrderedSum sum(pi, pj, {fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz}, rows);
+  // The next pair from behind and its place in key order (past every place once none is left).
+  std::size_t b = 0;
+  std::int32_t next_rank = behind_count ? rank[behind[0]] : std::numeric_limits<std::int32_t>::max();
+  auto behind_before = [&](std::int32_t place) __attribute__((always_inline)) {
+    while (__builtin_expect(next_rank < place, 0)) {
+      sum.pair(static_cast<std::size_t>(behind[b]));
+      next_rank = ++b < behind_count ? rank[behind[b]] : std::numeric_limits<std::int32_t>::max();
+    }
+  };
   auto one = [&](std::size_t k) __attribute__((always_inline)) {
+    if (behind_count) behind_before(rank[k]);
     if (__builtin_expect((flags[k] & touching) != 0, 1)) sum.pair(k);
   };
   std::size_t k = begin;
@@ -414,7 +428,7 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
   for (; k + 8 <= end; k += 8) {
     std::uint64_t eight_flags;
     std::memcpy(&eight_flags, flags + k, 8);
-    if (__builtin_expect((eight_flags & all_touch) == all_touch, 1)) {
+    if (__builtin_expect((eight_flags & all_touch) == all_touch && (!behind_count || next_rank > rank[k + 7]), 1)) {
       sum.eight(k);
     } else {
       for (std::size_t l = 0; l < 8; ++l) one(k + l);
@@ -422,6 +436,7 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
   }
 #endif
   for (; k < end; ++k) one(k);
+  for (; b < behind_count; ++b) sum.pair(static_cast<std::size_t>(behind[b]));
   sum.finish();
 }
 

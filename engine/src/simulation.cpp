@@ -567,22 +567,30 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
   // Pairs apart have zero results and are left out: most candidates of a loose packing do not touch.
   std::int32_t* touching = touching_[static_cast<std::size_t>(part)].data();
   const std::size_t count = kernels::list_touching(results.flags, begin, end, touching);
-  const std::int32_t* list = touching;
   // The sum walks the contacts in key order: the front's and the rest's, each in key order, merged.
   const std::size_t front_end = std::clamp(pairs_.front_end(part), begin, end);
+#if defined(__AVX2__)
+  if (rows_current_) {
+    const kernels::PairResultView& r = results;
+    // Where nearly all of the front's pairs touch, the sum walks them as stored and merges the
+    // touching pairs behind the front (the list's last entries) in as it goes.
+    const std::size_t in_front =
+        static_cast<std::size_t>(std::lower_bound(touching, touching + count, front_end) - touching);
+    if (count > 0 && 8 * in_front >= 7 * (front_end - begin)) {
+      rows_ordered_sum_stored(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz,
+                              r.tjx, r.tjy, r.tjz, r.flags, kernels::kTouching, begin, front_end, touching + in_front,
+                              count - in_front, pairs_.key_rank().data(), force_rows_.data());
+      return largest;
+    }
+  }
+#endif
+  const std::int32_t* list = touching;
   if (front_end < end)
     list = kernels::touching_in_key_order(list, count, static_cast<std::int32_t>(front_end), pairs_.key_rank().data(),
                                           touching_by_key_[static_cast<std::size_t>(part)].data());
 #if defined(__AVX2__)
   if (rows_current_) {
     const kernels::PairResultView& r = results;
-    // Without touching pairs behind the front, the front's in storage order are those of the
-    // list; where nearly all touch, the sum walks them as stored.
-    if (count > 0 && static_cast<std::size_t>(touching[count - 1]) < front_end && 8 * count >= 7 * (front_end - begin)) {
-      rows_ordered_sum_stored(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz,
-                              r.tjx, r.tjy, r.tjz, r.flags, kernels::kTouching, begin, front_end, force_rows_.data());
-      return largest;
-    }
     rows_ordered_sum(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy,
                      r.tjz, list, count, force_rows_.data());
     return largest;

@@ -163,25 +163,34 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales) {
   // filter the kernel finds most of them side by side, in full batches, instead of spread
   // among the candidates apart (a loose packing has three candidates for each contact). Where
   // nearly every candidate touches, the key order is as good and the sum needs no merge.
+  // One walk of the old and new keys finds each new pair's old row (three walks, for the front
+  // and the two tables, had been 2.3% of a dense step); the filtered pairs are in key order here.
   const KeyedRows old_rows{old_keys_, old_by_key_};
+  old_row_of_each(old_rows, pairs_.rows(), old_row_);
   if (contacts_first_) {
-    front_.assign(pairs_.size(), 0);
+    front_.resize(pairs_.size());
     std::size_t touching = 0;
-    for_every_new_row(
-        old_rows, pairs_.rows(),
-        [&](std::size_t a, std::size_t b) {
-          front_[b] = results_.flags[a] & kernels::kTouching;
-          touching += front_[b];
-        },
-        [](std::size_t) {});
-    if (static_cast<double>(touching) < kContactsFirstBelow * static_cast<double>(pairs_.size()))
+    for (std::size_t b = 0; b < old_row_.size(); ++b) {
+      front_[b] = old_row_[b] >= 0 ? results_.flags[static_cast<std::size_t>(old_row_[b])] & kernels::kTouching : 0;
+      touching += front_[b];
+    }
+    if (static_cast<double>(touching) < kContactsFirstBelow * static_cast<double>(pairs_.size())) {
       pairs_.arrange(front_, part_boundary());
+      // Slot q now holds the pair of key place key_rank()[q].
+      const std::vector<std::int32_t>& rank = pairs_.key_rank();
+      arranged_old_row_.resize(old_row_.size());
+      for (std::size_t q = 0; q < rank.size(); ++q) arranged_old_row_[q] = old_row_[static_cast<std::size_t>(rank[q])];
+      std::swap(old_row_, arranged_old_row_);
+    }
   }
   // Into the spare tables, whose storage is kept: the pair list is filtered every ~50 steps.
-  const std::vector<std::int32_t> in_key_order;
-  spare_history_.merge_from(history_, history_keyed_apart_ ? KeyedRows{history_keys_, in_key_order} : old_rows,
-                            pairs_.rows());
-  spare_results_.merge_from(results_, old_rows, pairs_.rows());
+  if (history_keyed_apart_) {
+    const std::vector<std::int32_t> in_key_order;
+    spare_history_.merge_from(history_, KeyedRows{history_keys_, in_key_order}, pairs_.rows());
+  } else {
+    spare_history_.carry_from(history_, old_row_);
+  }
+  spare_results_.carry_from(results_, old_row_);
   std::swap(history_, spare_history_);
   std::swap(results_, spare_results_);
   if (history_keyed_apart_) forget_zeroed_pairs();  // the rows came from elsewhere

@@ -25,6 +25,8 @@ struct ContactTable {
   // appears in both, zero elsewhere. Every row is overwritten and the storage kept: no
   // allocation once the arrays are large enough, for the frequent pair-list filtering.
   void merge_from(const ContactTable& old, const KeyedRows& old_rows, const KeyedRows& new_rows);
+  // The same, with the old row of each new row given (old_row_of_each; -1: a new row, zero).
+  void carry_from(const ContactTable& old, const std::vector<std::int32_t>& from);
 };
 
 // Per-pair results of the contact kernel, parallel to the pair list.
@@ -34,6 +36,7 @@ struct PairResults {
   void resize(std::size_t n);
   kernels::PairResultView view();
   void merge_from(const PairResults& old, const KeyedRows& old_rows, const KeyedRows& new_rows);  // as ContactTable's
+  void carry_from(const PairResults& old, const std::vector<std::int32_t>& from);                  // as ContactTable's
 };
 
 }  // namespace swell

@@ -30,4 +30,14 @@ void for_every_new_row(const KeyedRows& old_rows, const KeyedRows& new_rows, Bot
   }
 }
 
+// from[new_row] = the old row of the same key, or -1 where the key is new: one walk, whose
+// result carries every table (ContactTable::carry_from, PairResults::carry_from) at a rebuild.
+// `from` keeps its storage.
+inline void old_row_of_each(const KeyedRows& old_rows, const KeyedRows& new_rows, std::vector<std::int32_t>& from) {
+  from.resize(new_rows.size());
+  for_every_new_row(
+      old_rows, new_rows, [&](std::size_t a, std::size_t b) { from[b] = static_cast<std::int32_t>(a); },
+      [&](std::size_t b) { from[b] = -1; });
+}
+
 }  // namespace swell

@@ -223,6 +223,7 @@ class Simulation {
   std::vector<std::uint64_t> old_keys_;  // rebuild_pairs()'s copy of the keys before the rebuild
   std::vector<std::int32_t> old_by_key_;  // and of their slots in key order
   std::vector<std::uint8_t> front_;      // rebuild_pairs(): which new pairs touched in the last step
+  std::vector<std::int32_t> old_row_, arranged_old_row_;  // rebuild_pairs(): each new pair's old row, or -1
   aligned_vector<double> packed_;  // the kernel's packed copy, refilled every step, or the particles' rows (below)
   // The particles in rows (set_particle_rows): packed_ with the inverse mass and inertia in its
   // free lanes 10 and 11, and force_rows_, [fx fy fz tx][ty tz 0 0] per particle. While

@@ -5,6 +5,8 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "swell/kernels/packed.hpp"
+
 namespace swell {
 namespace {
 
@@ -128,6 +130,13 @@ void PairList::arrange(const std::vector<std::uint8_t>& front, std::size_t bound
   std::swap(key_, spare_key_);
   std::swap(i_, spare_i_);
   std::swap(j_, spare_j_);
+  packed_rows();
+}
+
+void PairList::packed_rows() {
+  constexpr auto stride = static_cast<std::int32_t>(kernels::kPackedStride);
+  i_row_.resize(i_.size()), j_row_.resize(j_.size());
+  for (std::size_t q = 0; q < i_.size(); ++q) i_row_[q] = stride * i_[q], j_row_[q] = stride * j_[q];
 }
 
 std::size_t PairList::find(std::uint64_t key) const {
@@ -149,6 +158,7 @@ void PairList::in_key_order() {
 
 void PairList::remember_build(const Particles& p, double skin) {
   in_key_order();
+  packed_rows();
   skin_ = skin;
   x0_.assign(p.x.begin(), p.x.end());
   y0_.assign(p.y.begin(), p.y.end());
@@ -182,6 +192,7 @@ void PairList::import_state(const State& s) {
   j_.assign(s.second.begin(), s.second.end());
   key_ = s.keys;
   in_key_order();
+  packed_rows();
   x0_.assign(s.x0.begin(), s.x0.end());
   y0_.assign(s.y0.begin(), s.y0.end());
   z0_.assign(s.z0.begin(), s.z0.end());

@@ -337,12 +337,15 @@ void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, co
   constexpr std::size_t W = Traits<T>::width;
   thread_local Deferred deferred;
   deferred.clear();
-  // Each pair's rows in the packed copy, once per call, instead of in each of a batch's three
-  // groups (an index load, a multiply, a shift and an add per particle, all in general
-  // registers), which had been a third of a batch's instructions (docs/benchmarks.md).
+  // Each pair's rows in the packed copy, as the caller keeps them (PairView::i_row) or else
+  // once per call, instead of in each of a batch's three groups (an index load, a multiply, a
+  // shift and an add per particle, all in general registers), which had been a third of a
+  // batch's instructions (docs/benchmarks.md).
   thread_local std::vector<std::int32_t> rows_i, rows_j;
   Pairs with_rows{pairs.i, pairs.j, pairs.i, pairs.j, 0};
-  if (p.packed) {
+  if (p.packed && pairs.i_row && pairs.j_row) {
+    with_rows = {pairs.i, pairs.j, pairs.i_row, pairs.j_row, 0};
+  } else if (p.packed) {
     if (rows_i.size() < end - begin) rows_i.resize(end - begin), rows_j.resize(end - begin);
     constexpr auto stride = static_cast<std::int32_t>(kPackedStride);
     for (std::size_t q = begin; q < end; ++q)

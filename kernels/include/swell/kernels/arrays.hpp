@@ -18,6 +18,10 @@ struct ParticleView {
 
 struct PairView {
   const std::int32_t *i, *j;  // local particle indices; id(i) < id(j)
+  // Optional: the same pairs' particles as offsets of their rows in ParticleView::packed
+  // (kPackedStride * i, kPackedStride * j), kept by whoever keeps the pairs; the loops compute
+  // them on every call when not given. Read only with a packed copy.
+  const std::int32_t *i_row = nullptr, *j_row = nullptr;
 };
 
 // Contact history, one row per candidate pair (model.md N2, S1-S6).

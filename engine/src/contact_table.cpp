@@ -1,5 +1,7 @@
 #include "swell/engine/contact_table.hpp"
 
+#include "swell/kernels/params.hpp"
+
 namespace swell {
 
 void ContactTable::resize(std::size_t n) {
@@ -68,6 +70,15 @@ void PairResults::carry_from(const PairResults& old, const std::vector<std::int3
   }
   flags.resize(n);
   for (std::size_t b = 0; b < n; ++b) flags[b] = from[b] >= 0 ? old.flags[static_cast<std::size_t>(from[b])] : 0;
+}
+
+void PairResults::carry_flags_from(const PairResults& old, const std::vector<std::int32_t>& from) {
+  const std::size_t n = from.size();
+  for (auto* a : {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &normal_force, &overlap}) a->resize(n);
+  flags.resize(n);
+  constexpr auto keep = static_cast<std::uint8_t>(~kernels::kApartZeroed);
+  for (std::size_t b = 0; b < n; ++b)
+    flags[b] = from[b] >= 0 ? static_cast<std::uint8_t>(old.flags[static_cast<std::size_t>(from[b])] & keep) : 0;
 }
 
 }  // namespace swell

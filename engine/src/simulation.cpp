@@ -140,7 +140,7 @@ Simulation::ListScales Simulation::list_scales() const {
   return {r_max, speed, pair_skin(r_max, speed)};
 }
 
-void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales) {
+void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool results_follow) {
   old_keys_.assign(pairs_.keys().begin(), pairs_.keys().end());
   old_by_key_.assign(pairs_.by_key().begin(), pairs_.by_key().end());
   const auto [r_max, speed, skin] = scales;
@@ -190,7 +190,10 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales) {
   } else {
     spare_history_.carry_from(history_, old_row_);
   }
-  spare_results_.carry_from(results_, old_row_);
+  // The results of the step's contact loop replace them all (docs/benchmarks.md,
+  // "Twenty-seventh session": carrying them had been 0.9% of a dense step).
+  if (results_follow) spare_results_.carry_flags_from(results_, old_row_);
+  else spare_results_.carry_from(results_, old_row_);
   std::swap(history_, spare_history_);
   std::swap(results_, spare_results_);
   if (history_keyed_apart_) forget_zeroed_pairs();  // the rows came from elsewhere
@@ -880,7 +883,7 @@ void Simulation::take_step(bool defer_kick) {
           const ListScales scales = list_scales();
           const bool keep_rows = rows_current_ && !neighbors_due(false, scales.skin);
           if (rows_current_ && !keep_rows) export_rows();  // the same positions, radii and speeds
-          rebuild_pairs(false, scales);
+          rebuild_pairs(false, scales, true);  // this step's contact loop follows
           prepare_parts();
           if (keep_rows && !rows_apply()) export_rows();
           if (!rows_current_) {  // else the rows, unchanged, are still the particles' newest copy

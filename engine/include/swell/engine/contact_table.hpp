@@ -37,6 +37,9 @@ struct PairResults {
   kernels::PairResultView view();
   void merge_from(const PairResults& old, const KeyedRows& old_rows, const KeyedRows& new_rows);  // as ContactTable's
   void carry_from(const PairResults& old, const std::vector<std::int32_t>& from);                  // as ContactTable's
+  // The flags only, kApartZeroed cleared, and the other rows sized but left as they are: for a
+  // contact loop that writes every row before anyone reads them.
+  void carry_flags_from(const PairResults& old, const std::vector<std::int32_t>& from);
 };
 
 }  // namespace swell

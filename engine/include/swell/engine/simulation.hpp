@@ -168,8 +168,10 @@ class Simulation {
   };
   ListScales list_scales() const;
   // rebuild_pairs for scales the caller has just taken (list_scales), so that a step that asked
-  // neighbors_due first does not scan the particles again.
-  void rebuild_pairs(bool from_cells, const ListScales& scales);
+  // neighbors_due first does not scan the particles again. With `results_follow`, the caller
+  // runs the contact loop on every pair before anything reads the pair results, so only their
+  // flags are carried, without kApartZeroed: the loop then writes every result.
+  void rebuild_pairs(bool from_cells, const ListScales& scales, bool results_follow = false);
   // Whether rebuild_pairs(from_cells) rebuilds the neighbour list first (and so may re-order the
   // particles), for the pair list's skin.
   bool neighbors_due(bool from_cells, double skin) const;

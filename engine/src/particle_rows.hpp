@@ -398,8 +398,8 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
 // the branch that skips the others is predicted, and each pair's loads wait for no load of a
 // list (the steps 1.00-1.04 times as fast as with the guessing form, docs/benchmarks.md,
 // "Twenty-sixth session"). Eight pairs that all touch, with no pair from behind among them, go
-// as one block.
-inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
+// as one block. Returns how many of the pairs in [begin, end) touch.
+inline std::size_t rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
                                     const double* __restrict fx, const double* __restrict fy,
                                     const double* __restrict fz, const double* __restrict tix,
                                     const double* __restrict tiy, const double* __restrict tiz,
@@ -418,9 +418,10 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
       next_rank = ++b < behind_count ? rank[behind[b]] : std::numeric_limits<std::int32_t>::max();
     }
   };
+  std::size_t in_contact = 0;
   auto one = [&](std::size_t k) __attribute__((always_inline)) {
     if (behind_count) behind_before(rank[k]);
-    if (__builtin_expect((flags[k] & touching) != 0, 1)) sum.pair(k);
+    if (__builtin_expect((flags[k] & touching) != 0, 1)) sum.pair(k), ++in_contact;
   };
   std::size_t k = begin;
 #if defined(__AVX512F__)
@@ -430,6 +431,7 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
     std::memcpy(&eight_flags, flags + k, 8);
     if (__builtin_expect((eight_flags & all_touch) == all_touch && (!behind_count || next_rank > rank[k + 7]), 1)) {
       sum.eight(k);
+      in_contact += 8;
     } else {
       for (std::size_t l = 0; l < 8; ++l) one(k + l);
     }
@@ -438,6 +440,7 @@ inline void rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std
   for (; k < end; ++k) one(k);
   for (; b < behind_count; ++b) sum.pair(static_cast<std::size_t>(behind[b]));
   sum.finish();
+  return in_contact;
 }
 
 // Particles::resync_inverses on the rows, right after a growth step's first half: the masses

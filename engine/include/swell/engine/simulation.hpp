@@ -243,6 +243,7 @@ class Simulation {
   void export_positions();
   std::array<std::vector<std::int32_t>, kParts> touching_;  // each part's pairs in contact, in storage order
   std::array<std::vector<std::int32_t>, kParts> touching_by_key_;  // the same in key order, when they differ
+  std::array<bool, kParts> sum_as_stored_{};  // whether at least 7/8 of each part's front touched last step
   aligned_vector<double> part_sums_;  // the second part's F and q sums: fx, fy, fz, tx, ty, tz, n each
   std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
   bool history_keyed_apart_ = false;

@@ -273,8 +273,8 @@ struct PairTermRows {
 // tj, go into j's row at once. Pairs are keyed (id_i, id_j) with id_i < id_j, so all of i's
 // second-particle terms come before its run: the additions are those of the arrays' two passes
 // (add_second_particle_sums, then add_first_particle_sums), in their order, with each pair's
-// result columns read once. (The list form, rows_ordered_sum, was 1.5-3% slower a step at
-// nu = 0.2 and in the loose state written with this class, and slower still with its blocks:
+// result columns read once. (The list form, rows_ordered_sum, was 1.3-3% slower a step at
+// nu = 0.2 and in the loose state written with this class, and 1-4% slower with blocks of eight:
 // docs/benchmarks.md, "Twenty-seventh session".)
 class OrderedSum {
  public:

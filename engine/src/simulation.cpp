@@ -163,8 +163,9 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool r
   // filter the kernel finds most of them side by side, in full batches, instead of spread
   // among the candidates apart (a loose packing has three candidates for each contact). Where
   // nearly every candidate touches, the key order is as good and the sum needs no merge.
-  // One walk of the old and new keys finds each new pair's old row (three walks, for the front
-  // and the two tables, had been 2.3% of a dense step); the filtered pairs are in key order here.
+  // One walk of the old and new keys finds each new pair's old row, which the front and both
+  // tables then take (three merges, each with its own walk, had been 2.3% of a dense step); the
+  // filtered pairs are in key order here.
   const KeyedRows old_rows{old_keys_, old_by_key_};
   old_row_of_each(old_rows, pairs_.rows(), old_row_);
   if (contacts_first_) {

@@ -11,6 +11,7 @@
 #include "swell/engine/config.hpp"
 #include "swell/engine/pair_list.hpp"
 #include "swell/engine/simulation.hpp"
+#include "swell/kernels/packed.hpp"
 #include "swell/kernels/touching_list.hpp"
 
 using namespace swell;
@@ -134,6 +135,45 @@ TEST(PairListArrange, StoresEachPartsFrontFirstAndEachGroupInKeyOrder) {
   EXPECT_EQ(after.keys, before.keys) << "exported in key order";
   EXPECT_EQ(after.first, before.first);
   EXPECT_EQ(after.second, before.second);
+}
+
+// The kernel's row offsets the pair list keeps (PairView::i_row, j_row) follow its pairs through
+// a filter and an arrangement; a built list (the neighbour list) gives none, so that a kernel
+// computes them itself rather than read stale ones.
+TEST(PairListView, KeepsThePackedRowsOfItsPairs) {
+  std::mt19937_64 rng(12);
+  const Particles p = random_particles(rng, 300);
+  PairList wide, list;
+  wide.build(p, 1.0, 0.04);
+  EXPECT_EQ(wide.view().i_row, nullptr);
+  EXPECT_EQ(wide.view().j_row, nullptr);
+  list.filter(wide, p, 1.0, 0.02);
+  const std::size_t m = list.size();
+  ASSERT_GT(m, 100u);
+  ASSERT_LT(m, wide.size());
+  auto expect_rows = [&](const char* when) {
+    const kernels::PairView v = list.view();
+    ASSERT_NE(v.i_row, nullptr) << when;
+    ASSERT_NE(v.j_row, nullptr) << when;
+    const auto stride = static_cast<std::int32_t>(kernels::kPackedStride);
+    for (std::size_t q = 0; q < m; ++q) {
+      ASSERT_EQ(v.i_row[q], stride * v.i[q]) << when << ", slot " << q;
+      ASSERT_EQ(v.j_row[q], stride * v.j[q]) << when << ", slot " << q;
+    }
+  };
+  expect_rows("filtered");
+  std::vector<std::uint8_t> front(m);
+  std::bernoulli_distribution coin(0.3);
+  for (auto& f : front) f = coin(rng) ? 1 : 0;
+  list.arrange(front, m);
+  ASSERT_TRUE(rearranged(list));
+  expect_rows("arranged");
+  PairList imported;
+  imported.import_state(list.export_state());
+  list = imported;
+  expect_rows("imported");
+  list.build(p, 1.0, 0.02);
+  EXPECT_EQ(list.view().i_row, nullptr) << "built";
 }
 
 TEST(TouchingInKeyOrder, MergesTheFrontAndTheRestByRank) {

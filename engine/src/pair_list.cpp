@@ -78,6 +78,9 @@ void PairList::build(const Particles& p, double box_length, double skin) {
     i_[k] = found[k].i;
     j_[k] = found[k].j;
   }
+  // No row offsets: a built list is the engine's neighbour list, which no kernel reads (the
+  // kernel computes them for a list viewed without).
+  i_row_.clear(), j_row_.clear();
   remember_build(p, skin);
 }
 
@@ -99,6 +102,7 @@ void PairList::filter(const PairList& wider, const Particles& p, double box_leng
   i_.resize(kept);
   j_.resize(kept);
   remember_build(p, skin);
+  packed_rows();
 }
 
 void PairList::arrange(const std::vector<std::uint8_t>& front, std::size_t boundary) {
@@ -158,7 +162,6 @@ void PairList::in_key_order() {
 
 void PairList::remember_build(const Particles& p, double skin) {
   in_key_order();
-  packed_rows();
   skin_ = skin;
   x0_.assign(p.x.begin(), p.x.end());
   y0_.assign(p.y.begin(), p.y.end());

@@ -94,10 +94,14 @@ class PairList {
   std::size_t find(std::uint64_t key) const;
   const aligned_vector<std::int32_t>& first() const { return i_; }
   const aligned_vector<std::int32_t>& second() const { return j_; }
-  // With the particles' row offsets in the kernel's packed copy, so that the kernel need not
-  // compute them on every call (steps 1.01-1.04 times as fast, the most in the dense states:
-  // docs/benchmarks.md, "Twenty-seventh session").
-  kernels::PairView view() const { return {i_.data(), j_.data(), i_row_.data(), j_row_.data()}; }
+  // With the particles' row offsets in the kernel's packed copy where the list keeps them (a
+  // filtered, arranged or imported list), so that the kernel need not compute them on every call
+  // (steps 1.01-1.04 times as fast, the most in the dense states: docs/benchmarks.md,
+  // "Twenty-seventh session").
+  kernels::PairView view() const {
+    const bool rows = i_row_.size() == i_.size() && !i_.empty();
+    return {i_.data(), j_.data(), rows ? i_row_.data() : nullptr, rows ? j_row_.data() : nullptr};
+  }
   const CellList& cells() const { return cells_; }  // of the last build(); empty after import_state()
   double skin() const { return skin_; }
   std::int64_t builds() const { return builds_; }
@@ -108,7 +112,7 @@ class PairList {
   void packed_rows();   // i_row_ and j_row_ from i_ and j_, after every change of those
   CellList cells_;
   aligned_vector<std::int32_t> i_, j_;
-  aligned_vector<std::int32_t> i_row_, j_row_;  // kPackedStride * i_, * j_
+  aligned_vector<std::int32_t> i_row_, j_row_;  // kPackedStride * i_, * j_; empty after build()
   std::vector<std::uint64_t> key_;
   std::vector<std::int32_t> by_key_, rank_;  // empty in key order
   std::vector<std::uint64_t> spare_key_;      // arrange()'s storage, kept between calls

@@ -23,7 +23,8 @@ struct ContactTable {
   kernels::HistoryView view();
   // Rows for new_rows into *this, carrying over the rows of `old` (keyed by old_rows) whose key
   // appears in both, zero elsewhere. Every row is overwritten and the storage kept: no
-  // allocation once the arrays are large enough, for the frequent pair-list filtering.
+  // allocation once the arrays are large enough. It finds the old rows anew (a map of one int a
+  // row, made per call); the frequent pair-list filtering finds them once and calls carry_from.
   void merge_from(const ContactTable& old, const KeyedRows& old_rows, const KeyedRows& new_rows);
   // The same, with the old row of each new row given (old_row_of_each; -1: a new row, zero).
   void carry_from(const ContactTable& old, const std::vector<std::int32_t>& from);

@@ -109,7 +109,7 @@ class PairList {
  private:
   void remember_build(const Particles& particles, double skin);  // positions, radii and bounds reset
   void in_key_order();  // forgets an arrangement: the pairs as stored are in key order
-  void packed_rows();   // i_row_ and j_row_ from i_ and j_, after every change of those
+  void packed_rows();   // i_row_ and j_row_ from i_ and j_, after a filter, an arrangement or an import
   CellList cells_;
   aligned_vector<std::int32_t> i_, j_;
   aligned_vector<std::int32_t> i_row_, j_row_;  // kPackedStride * i_, * j_; empty after build()

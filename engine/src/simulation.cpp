@@ -578,50 +578,50 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
   }
   const double largest = largest_overlap(results.overlap, begin, end);
   // Pairs apart have zero results and are left out: most candidates of a loose packing do not touch.
-  std::int32_t* touching = touching_[static_cast<std::size_t>(part)].data();
+  const auto p_index = static_cast<std::size_t>(part);
+  std::int32_t* touching = touching_[p_index].data();
   // The sum walks the contacts in key order: the front's and the rest's, each in key order, merged.
   const std::size_t front_end = std::clamp(pairs_.front_end(part), begin, end);
-  const auto p_index = static_cast<std::size_t>(part);
+#if defined(__AVX2__)
+  const kernels::PairResultView& r = results;
+  // Where nearly all of the front's pairs touch, the sum walks them as stored and merges the
+  // touching pairs behind the front in as it goes. Either form gives the same bits; the share
+  // only chooses the faster, and where it was high in the last step only the pairs behind the
+  // front are listed.
+  auto stored = [&](const std::int32_t* behind, std::size_t behind_count) {
+    const std::size_t in_front = rows_ordered_sum_stored(
+        pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy, r.tjz,
+        r.flags, kernels::kTouching, begin, front_end, behind, behind_count, pairs_.key_rank().data(),
+        force_rows_.data());
+    sum_as_stored_[p_index] = 8 * in_front >= 7 * (front_end - begin);
+  };
+  if (rows_current_ && sum_as_stored_[p_index]) {
+    stored(touching, kernels::list_touching(results.flags, front_end, end, touching));
+    return largest;
+  }
+#endif
+  const std::size_t count = kernels::list_touching(results.flags, begin, end, touching);
 #if defined(__AVX2__)
   if (rows_current_) {
-    const kernels::PairResultView& r = results;
-    // Where nearly all of the front's pairs touched in the last step, the sum walks them as
-    // stored and merges the touching pairs behind the front in as it goes: only those need
-    // listing. Either form gives the same bits; the share only chooses the faster.
-    auto stored = [&](const std::int32_t* behind, std::size_t behind_count) {
-      const std::size_t in_front = rows_ordered_sum_stored(
-          pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy, r.tjz,
-          r.flags, kernels::kTouching, begin, front_end, behind, behind_count, pairs_.key_rank().data(),
-          force_rows_.data());
-      sum_as_stored_[p_index] = 8 * in_front >= 7 * (front_end - begin);
-    };
-    if (sum_as_stored_[p_index]) {
-      stored(touching, kernels::list_touching(results.flags, front_end, end, touching));
-      return largest;
-    }
-    const std::size_t count = kernels::list_touching(results.flags, begin, end, touching);
     const std::size_t in_front =
         static_cast<std::size_t>(std::lower_bound(touching, touching + count, front_end) - touching);
     if (8 * in_front >= 7 * (front_end - begin)) {
       stored(touching + in_front, count - in_front);
       return largest;
     }
-    rows_ordered_sum(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy,
-                     r.tjz,
-                     front_end < end ? kernels::touching_in_key_order(touching, count,
-                                                                      static_cast<std::int32_t>(front_end),
-                                                                      pairs_.key_rank().data(),
-                                                                      touching_by_key_[p_index].data())
-                                     : touching,
-                     count, force_rows_.data());
-    return largest;
   }
 #endif
-  const std::size_t count = kernels::list_touching(results.flags, begin, end, touching);
   const std::int32_t* list = touching;
   if (front_end < end)
     list = kernels::touching_in_key_order(list, count, static_cast<std::int32_t>(front_end), pairs_.key_rank().data(),
-                                          touching_by_key_[static_cast<std::size_t>(part)].data());
+                                          touching_by_key_[p_index].data());
+#if defined(__AVX2__)
+  if (rows_current_) {
+    rows_ordered_sum(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy,
+                     r.tjz, list, count, force_rows_.data());
+    return largest;
+  }
+#endif
   const ForceSums sums = part == 0 ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
   add_second_particle_sums(pairs_.second().data(), second_particle_terms(results), list, count, sums);
   add_first_particle_sums(pairs_.first().data(), first_particle_terms(results), list, count, sums);

@@ -181,12 +181,14 @@ std::uint64_t apart_zeroed_bytes(std::uint64_t touching) {
   return spread_to_bytes(~touching & ((1ULL << W) - 1)) * kApartZeroed;
 }
 
-// Whether all W pairs from `flags` are marked kApartZeroed (and nothing else).
+// Whether each of the W pairs from `flags` whose bit is not set in `touching` is marked
+// kApartZeroed (and nothing else).
 template <std::size_t W>
-bool all_apart_zeroed(const std::uint8_t* flags) {
+bool apart_lanes_zeroed(const std::uint8_t* flags, std::uint64_t touching) {
   std::uint64_t bytes = 0;
   std::memcpy(&bytes, flags, W);
-  return bytes == apart_zeroed_bytes<W>(0);
+  const std::uint64_t apart = spread_to_bytes(~touching & ((1ULL << W) - 1)) * 0xFF;
+  return (bytes & apart) == apart_zeroed_bytes<W>(touching);
 }
 
 // What every block of one loop shares, computed once per loop.
@@ -243,13 +245,17 @@ SWELL_INLINE void block(const ParticleView& p, const Pairs& pairs, const History
     // Deferring costs a copy in and out per pair, about a sixth of a batch (bench_kernels).
     if (bits == 0 || (deferred && __builtin_popcountll(bits) < static_cast<int>(W / 2))) {
       Tr::store(out.overlap + k, overlap);
-      // A batch found apart and zeroed before needs no more: its 21 other rows hold zeros.
-      if (bits == 0 && all_apart_zeroed<W>(out.flags + k)) return;
-      for (double* a : force_fields(out)) Tr::store(a + k, T(0.0));
-      const std::uint64_t apart = apart_zeroed_bytes<W>(bits);
-      std::memcpy(out.flags + k, &apart, W);  // the touching lanes' flags come from run_deferred
-      for (double* a : history_fields(h))
-        Tr::store(a + k, bits == 0 ? T(0.0) : lanes::select(touching, Tr::load(a + k), T(0.0)));
+      // Pairs found apart and zeroed before need no more: their 21 other rows hold zeros. So a
+      // batch of such pairs is done, and one with a few new contacts among them (the common
+      // sparse batch behind the front) needs only those deferred. The touching lanes' flags,
+      // results and history come from run_deferred, which writes them all.
+      if (!apart_lanes_zeroed<W>(out.flags + k, bits)) {
+        for (double* a : force_fields(out)) Tr::store(a + k, T(0.0));
+        const std::uint64_t apart = apart_zeroed_bytes<W>(bits);
+        std::memcpy(out.flags + k, &apart, W);
+        for (double* a : history_fields(h))
+          Tr::store(a + k, bits == 0 ? T(0.0) : lanes::select(touching, Tr::load(a + k), T(0.0)));
+      }
       for (std::uint64_t b = bits; b; b &= b - 1)
         deferred->push_back(static_cast<std::int32_t>(k + static_cast<std::size_t>(__builtin_ctzll(b))));
       return;

@@ -273,10 +273,20 @@ TEST(ContactsFirst, NewSplitMidRunArrangesEachPartForIt) {
   EXPECT_GT(sim.sample().contacts, 0);
 }
 
+// Whether every touching pair is stored in key order (none behind the front out of order).
+bool touching_stored_in_key_order(const Simulation& sim) {
+  const std::vector<std::int32_t> rows = sim.touching_rows_in_key_order();
+  bool in_order = true;
+  for (std::size_t k = 1; k < rows.size(); ++k) in_order &= rows[k - 1] < rows[k];
+  return in_order;
+}
+
 TEST(ContactsFirst, TouchingRowsComeInKeyOrderEachTouchingOnce) {
   Simulation sim(loose_growth());
-  while (sim.volume_fraction() < 0.4 || !rearranged(sim.pairs())) {
-    ASSERT_LT(sim.step_count(), kStepCap) << "no arranged pair list after nu = 0.4";
+  // Until some touching pair is stored out of key order (a contact formed since the last filter
+  // is stored after the front), or rows taken in storage order would pass the test as well.
+  while (sim.volume_fraction() < 0.4 || !rearranged(sim.pairs()) || touching_stored_in_key_order(sim)) {
+    ASSERT_LT(sim.step_count(), kStepCap) << "no arranged pair list with a contact behind its front after nu = 0.4";
     sim.step();
   }
   const std::vector<std::int32_t> rows = sim.touching_rows_in_key_order();
@@ -293,9 +303,4 @@ TEST(ContactsFirst, TouchingRowsComeInKeyOrderEachTouchingOnce) {
       EXPECT_LT(keys[static_cast<std::size_t>(rows[k - 1])], keys[q]) << "at " << k;
     }
   }
-  // Some touching pair is stored out of key order here (a contact formed since the last filter
-  // is stored after the front), or rows taken in storage order would pass the test as well.
-  bool stored_in_key_order = true;
-  for (std::size_t k = 1; k < rows.size(); ++k) stored_in_key_order &= rows[k - 1] < rows[k];
-  EXPECT_FALSE(stored_in_key_order);
 }

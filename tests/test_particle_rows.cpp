@@ -123,7 +123,18 @@ void expect_forms_agree(std::size_t begin, std::size_t end) {
     ASSERT_EQ(std::memcmp(&a.particles[k], &b.particles[k], sizeof(double)), 0)
         << "Grow " << Grow << " Owed " << Owed << ", particles [" << begin << ", " << end << "): double " << k
         << " of the rows (" << a.particles[k] << " and " << b.particles[k] << ")";
-  EXPECT_EQ(fa.max_speed_sq, fb.max_speed_sq);
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(fa.largest_sq[c], fb.largest_sq[c]) << "component " << c;
+  // Each is the largest square of that component of the new velocities, so their sum bounds
+  // every |v|^2 (the pair list's test needs no more), and by at most 3 times the largest.
+  double largest[3] = {0.0, 0.0, 0.0}, exact = 0.0;
+  for (std::size_t i = begin; i < end; ++i) {
+    const double* v = b.particles + 12 * i + 4;
+    for (int c = 0; c < 3; ++c) largest[c] = std::max(largest[c], v[c] * v[c]);
+    exact = std::max(exact, v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  }
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(fb.largest_sq[c], largest[c]) << "component " << c;
+  EXPECT_GE(fb.speed_sq_bound(), exact);
+  EXPECT_LE(fb.speed_sq_bound(), 3.0 * exact * (1.0 + 1e-15));
   EXPECT_EQ(fa.min_radius, fb.min_radius);
   // Only the checks' finiteness is read: they add in different orders.
   EXPECT_TRUE(std::isfinite(fb.owed_check) && std::isfinite(fb.position_check));

@@ -26,10 +26,21 @@ inline double grown_mass(double density, double r) {
 }
 
 struct FirstHalf {
-  double max_speed_sq = 0.0;  // for the pair-list test
+  // For the pair-list test: the largest vx^2, vy^2 and vz^2 over the particles. Their sum
+  // (speed_sq_bound) bounds every |v|^2 from above, by at most 3 times the largest. The exact
+  // largest |v|^2 cost the rows' first half a sixth of its time in shuffles and adds; the steps,
+  // whose pair lists are filtered more often with the looser bound, were 1.02-1.04 times as
+  // fast (docs/benchmarks.md, "Twenty-eighth session"). Kept apart until the end, so that the
+  // bound does not depend on how the particles were split into chunks and threads.
+  double largest_sq[3] = {0.0, 0.0, 0.0};
   double min_radius = 0.0;    // for the overlap check
   double owed_check = 0.0;    // finite iff every full-step velocity of the owed kick is
   double position_check = 0.0;  // finite iff every new position is
+  double speed_sq_bound() const { return largest_sq[0] + largest_sq[1] + largest_sq[2]; }
+  // The largest squares of both.
+  void take_largest(const FirstHalf& o) {
+    for (int c = 0; c < 3; ++c) largest_sq[c] = std::max(largest_sq[c], o.largest_sq[c]);
+  }
 };
 #if defined(__AVX2__)
 // kick_drift_grow on the particles in rows ([x y z a][vx vy vz wx][wy wz im ii], the forces in
@@ -91,12 +102,8 @@ FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std:
     const __m256d d = _mm256_mul_pd(w, q);
     _mm_store_pd(q1 + 4, _mm256_castpd256_pd128(d));
     _mm_store_pd(q2 + 4, _mm256_extractf128_pd(d, 1));
-    // vx vx + vy vy + vz vz of both, added in the arrays' order: [s1 s2].
-    const __m256d sq1 = _mm256_mul_pd(b1, b1), sq2 = _mm256_mul_pd(b2, b2);
-    const __m256d xz = _mm256_unpacklo_pd(sq1, sq2), yw = _mm256_unpackhi_pd(sq1, sq2);  // [x1 x2 z1 z2], [y1 y2 . .]
-    const __m128d speed = _mm_add_pd(_mm_add_pd(_mm256_castpd256_pd128(xz), _mm256_castpd256_pd128(yw)),
-                                     _mm256_extractf128_pd(xz, 1));
-    largest = _mm256_max_pd(_mm256_castpd128_pd256(speed), largest);
+    // The largest squares of vx, vy and vz (lane 3, wx wx, is not read).
+    largest = _mm256_max_pd(_mm256_max_pd(_mm256_mul_pd(b1, b1), _mm256_mul_pd(b2, b2)), largest);
     smallest = _mm256_min_pd(r, smallest);
   };
   std::size_t i = begin;
@@ -108,7 +115,7 @@ FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std:
   }
   alignas(32) double l[4], s[4], c4[4], x4[4];
   _mm256_store_pd(l, largest), _mm256_store_pd(s, smallest), _mm256_store_pd(c4, check), _mm256_store_pd(x4, positions);
-  return {std::max(l[0], l[1]), std::min(s[0], s[2]), c4[0] + c4[1] + c4[2] + c4[3], x4[0] + x4[1] + x4[2]};
+  return {{l[0], l[1], l[2]}, std::min(s[0], s[2]), c4[0] + c4[1] + c4[2] + c4[3], x4[0] + x4[1] + x4[2]};
 }
 
 #if defined(__AVX512F__)
@@ -131,8 +138,8 @@ inline __m512d odd_quarters(__m512d a, __m512d b) {
 // that the kick, the owed kick and the new inverses are one multiplication or addition each.
 // Lanes 6 and 7 of the forces are zero, so the kick's product there is zero and leaves im and ii
 // as they are; the new forces are written with those lanes masked to zero. Every lane does what it does in
-// rows_first_half_avx2, so the rows get the same bits (ParticleRows tests); the speeds of two
-// particles are summed in one vector, in the arrays' order (vx vx + vy vy) + vz vz. On a core
+// rows_first_half_avx2, so the rows get the same bits (ParticleRows tests); the squared speeds'
+// components of two particles are in one vector, their largest added as the arrays add them. On a core
 // with full-width 512-bit units (Zen 5) this is 1.31-1.33 times as fast as the two-particle
 // 256-bit form (bench/first_half_rows, docs/benchmarks.md "Twenty-first session"). The force
 // rows must be 64-byte aligned, as the engine's are.
@@ -180,13 +187,10 @@ FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, st
     _mm512_store_pd(q, _mm512_maskz_mul_pd(0x3F, vw, _mm512_mask_blend_pd(0x38, minus_gb, damping)));
     return v;
   };
-  // Both particles' vx vx + vy vy + vz vz, in lanes 0 and 4.
+  // The largest squares of vx, vy and vz so far, in lanes 0-2 and 4-6.
   auto speeds = [&](__m256d v1, __m256d v2) __attribute__((always_inline)) {
     const __m512d v = joined(v1, v2);
-    const __m512d sq = _mm512_mul_pd(v, v);
-    const __m512d xy = _mm512_add_pd(sq, __builtin_shufflevector(sq, sq, 1, 0, 3, 2, 5, 4, 7, 6));
-    const __m512d z = __builtin_shufflevector(sq, sq, 2, 2, 2, 2, 6, 6, 6, 6);
-    largest = _mm512_mask_max_pd(largest, 0x11, _mm512_add_pd(xy, z), largest);
+    largest = _mm512_max_pd(_mm512_mul_pd(v, v), largest);
   };
   std::size_t i = begin;
   for (; i + 2 <= end; i += 2) {
@@ -206,7 +210,7 @@ FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, st
   _mm256_store_pd(x4, _mm256_add_pd(positions[0], positions[1]));
   double c = 0.0;
   for (double v : c8) c += v;
-  return {std::max(l[0], l[4]), s[0], c, x4[0] + x4[1] + x4[2]};
+  return {{std::max(l[0], l[4]), std::max(l[1], l[5]), std::max(l[2], l[6])}, s[0], c, x4[0] + x4[1] + x4[2]};
 }
 #endif
 

@@ -311,9 +311,9 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
                           double factor, double density, double gamma_b, double gamma_br) {
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
-  double max_speed_sq = 0.0, min_radius = std::numeric_limits<double>::infinity(), check = 0.0;
-  double position_check = 0.0;
-#pragma omp simd reduction(max : max_speed_sq) reduction(min : min_radius) reduction(+ : check, position_check)
+  double max_vx_sq = 0.0, max_vy_sq = 0.0, max_vz_sq = 0.0, min_radius = std::numeric_limits<double>::infinity();
+  double check = 0.0, position_check = 0.0;
+#pragma omp simd reduction(max : max_vx_sq, max_vy_sq, max_vz_sq) reduction(min : min_radius) reduction(+ : check, position_check)
   for (std::size_t i = begin; i < end; ++i) {
     double ux = k.vx[i], uy = k.vy[i], uz = k.vz[i], ox = k.wx[i], oy = k.wy[i], oz = k.wz[i];
     if constexpr (Owed) {
@@ -345,10 +345,12 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
       k.inv_inertia[i] *= inv5;
     }
     background_damping(k, i, vx, vy, vz, wx, wy, wz, r, gamma_b, gamma_br);
-    max_speed_sq = std::max(max_speed_sq, vx * vx + vy * vy + vz * vz);
+    max_vx_sq = std::max(max_vx_sq, vx * vx);
+    max_vy_sq = std::max(max_vy_sq, vy * vy);
+    max_vz_sq = std::max(max_vz_sq, vz * vz);
     min_radius = std::min(min_radius, r);
   }
-  return {max_speed_sq, min_radius, check, position_check};
+  return {{max_vx_sq, max_vy_sq, max_vz_sq}, min_radius, check, position_check};
 }
 
 // The end of a step for particles [begin, end): with AddSums the second part's sums are added
@@ -857,10 +859,10 @@ void Simulation::take_step(bool defer_kick) {
     const auto [begin, end] = share(n, t, count);
     const Kinematics before(p);  // a rebuild re-orders (and so re-allocates) the arrays
     // In chunks that fit L1 together, so that the packing reads what the kick just wrote.
-    FirstHalf mine{0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0};
+    FirstHalf mine{{0.0, 0.0, 0.0}, std::numeric_limits<double>::infinity(), 0.0, 0.0};
     for (std::size_t c = begin; c < end; c += kKickChunk) {
       const FirstHalf f = first_half(before, c, std::min(end, c + kKickChunk));
-      mine.max_speed_sq = std::max(mine.max_speed_sq, f.max_speed_sq);
+      mine.take_largest(f);
       mine.min_radius = std::min(mine.min_radius, f.min_radius);
       mine.owed_check += f.owed_check;
       mine.position_check += f.position_check;
@@ -868,10 +870,10 @@ void Simulation::take_step(bool defer_kick) {
     first_of[t] = mine;
 #pragma omp barrier
     // Every thread combines the same partial results in the same order and so decides alike.
-    double max_speed_sq = 0.0, my_smallest = std::numeric_limits<double>::infinity(), my_owed = 0.0,
-           my_positions = 0.0;
+    FirstHalf largest;  // of its fields, the largest squares only
+    double my_smallest = std::numeric_limits<double>::infinity(), my_owed = 0.0, my_positions = 0.0;
     for (int u = 0; u < count; ++u) {
-      max_speed_sq = std::max(max_speed_sq, first_of[u].max_speed_sq);
+      largest.take_largest(first_of[u]);
       my_smallest = std::min(my_smallest, first_of[u].min_radius);
       my_owed += first_of[u].owed_check;
       my_positions += first_of[u].position_check;
@@ -882,7 +884,7 @@ void Simulation::take_step(bool defer_kick) {
     // non-finite position ends this step: its pairs would read as apart (a NaN overlap is not
     // > 0), so no force or velocity would ever show it.
     if (!std::isfinite(my_owed) || !std::isfinite(my_positions)) return;
-    const double my_travel = std::sqrt(max_speed_sq) * dt;
+    const double my_travel = std::sqrt(largest.speed_sq_bound()) * dt;
     const bool my_stale = bounds.stale_after(my_travel, factor);
     if (t == 0) smallest = my_smallest, travel = my_travel, stale = my_stale;
     if (my_stale) {

@@ -190,7 +190,7 @@ FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, st
   // The largest squares of vx, vy and vz so far, in lanes 0-2 and 4-6.
   auto speeds = [&](__m256d v1, __m256d v2) __attribute__((always_inline)) {
     const __m512d v = joined(v1, v2);
-    largest = _mm512_max_pd(_mm512_mul_pd(v, v), largest);
+    largest = _mm512_mask_max_pd(largest, 0x77, _mm512_mul_pd(v, v), largest);  // the masked form: GCC 12 warns of the other
   };
   std::size_t i = begin;
   for (; i + 2 <= end; i += 2) {

@@ -28,10 +28,12 @@ inline double grown_mass(double density, double r) {
 struct FirstHalf {
   // For the pair-list test: the largest vx^2, vy^2 and vz^2 over the particles. Their sum
   // (speed_sq_bound) bounds every |v|^2 from above, by at most 3 times the largest. The exact
-  // largest |v|^2 cost the rows' first half a sixth of its time in shuffles and adds; the steps,
-  // whose pair lists are filtered more often with the looser bound, were 1.02-1.04 times as
-  // fast (docs/benchmarks.md, "Twenty-eighth session"). Kept apart until the end, so that the
-  // bound does not depend on how the particles were split into chunks and threads.
+  // largest |v|^2 cost the rows' first half a sixth of its time in shuffles and adds. With the
+  // looser bound the pair lists are filtered more often (a third more in a default run): the
+  // steps below nu = 0.6 were 1.02-1.03 times as fast, the dense ones up to 5% slower, the whole
+  // run 1.03-1.06 times as fast (docs/benchmarks.md, "Twenty-eighth session"). Kept apart until
+  // the end, so that the bound does not depend on how the particles were split into chunks and
+  // threads.
   double largest_sq[3] = {0.0, 0.0, 0.0};
   double min_radius = 0.0;    // for the overlap check
   double owed_check = 0.0;    // finite iff every full-step velocity of the owed kick is
@@ -190,7 +192,8 @@ FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, st
   // The largest squares of vx, vy and vz so far, in lanes 0-2 and 4-6.
   auto speeds = [&](__m256d v1, __m256d v2) __attribute__((always_inline)) {
     const __m512d v = joined(v1, v2);
-    largest = _mm512_mask_max_pd(largest, 0x77, _mm512_mul_pd(v, v), largest);  // the masked form: GCC 12 warns of the other
+    // (The masked form: GCC 12 warns of the unmasked one's undefined source.)
+    largest = _mm512_mask_max_pd(largest, 0x77, _mm512_mul_pd(v, v), largest);
   };
   std::size_t i = begin;
   for (; i + 2 <= end; i += 2) {

@@ -30,7 +30,7 @@ struct FirstHalf {
   // (speed_sq_bound) bounds every |v|^2 from above, by at most 3 times the largest. The exact
   // largest |v|^2 cost the rows' first half a sixth of its time in shuffles and adds. With the
   // looser bound the pair lists are filtered more often (a third more in a default run): the
-  // steps below nu = 0.6 were 1.02-1.03 times as fast, the dense ones up to 5% slower, the whole
+  // steps below nu = 0.6 were 1.02-1.03 times as fast, the dense ones 1-5% slower, the whole
   // run 1.03-1.06 times as fast (docs/benchmarks.md, "Twenty-eighth session"). Kept apart until
   // the end, so that the bound does not depend on how the particles were split into chunks and
   // threads.

@@ -35,13 +35,17 @@ struct FirstHalf {
   // the end, so that the bound does not depend on how the particles were split into chunks and
   // threads.
   double largest_sq[3] = {0.0, 0.0, 0.0};
-  double min_radius = 0.0;    // for the overlap check
+  double min_radius = std::numeric_limits<double>::infinity();  // for the overlap check
   double owed_check = 0.0;    // finite iff every full-step velocity of the owed kick is
   double position_check = 0.0;  // finite iff every new position is
   double speed_sq_bound() const { return largest_sq[0] + largest_sq[1] + largest_sq[2]; }
-  // The largest squares of both.
-  void take_largest(const FirstHalf& o) {
+  // The first half of both sets of particles: `o` taken in after this one (the checks' sums
+  // in that order). A default FirstHalf is that of no particle.
+  void add(const FirstHalf& o) {
     for (int c = 0; c < 3; ++c) largest_sq[c] = std::max(largest_sq[c], o.largest_sq[c]);
+    min_radius = std::min(min_radius, o.min_radius);
+    owed_check += o.owed_check;
+    position_check += o.position_check;
   }
 };
 #if defined(__AVX2__)

@@ -859,32 +859,22 @@ void Simulation::take_step(bool defer_kick) {
     const auto [begin, end] = share(n, t, count);
     const Kinematics before(p);  // a rebuild re-orders (and so re-allocates) the arrays
     // In chunks that fit L1 together, so that the packing reads what the kick just wrote.
-    FirstHalf mine{{0.0, 0.0, 0.0}, std::numeric_limits<double>::infinity(), 0.0, 0.0};
-    for (std::size_t c = begin; c < end; c += kKickChunk) {
-      const FirstHalf f = first_half(before, c, std::min(end, c + kKickChunk));
-      mine.take_largest(f);
-      mine.min_radius = std::min(mine.min_radius, f.min_radius);
-      mine.owed_check += f.owed_check;
-      mine.position_check += f.position_check;
-    }
+    FirstHalf mine;
+    for (std::size_t c = begin; c < end; c += kKickChunk)
+      mine.add(first_half(before, c, std::min(end, c + kKickChunk)));
     first_of[t] = mine;
 #pragma omp barrier
     // Every thread combines the same partial results in the same order and so decides alike.
-    FirstHalf largest;  // of its fields, the largest squares only
-    double my_smallest = std::numeric_limits<double>::infinity(), my_owed = 0.0, my_positions = 0.0;
-    for (int u = 0; u < count; ++u) {
-      largest.take_largest(first_of[u]);
-      my_smallest = std::min(my_smallest, first_of[u].min_radius);
-      my_owed += first_of[u].owed_check;
-      my_positions += first_of[u].position_check;
-    }
+    FirstHalf all;
+    for (int u = 0; u < count; ++u) all.add(first_of[u]);
+    const double my_smallest = all.min_radius, my_owed = all.owed_check, my_positions = all.position_check;
     if (t == 0) owed_check = my_owed, position_check = my_positions;
     // A non-finite velocity of the owed kick ends the previous step's run before any kernel
     // sees a position moved by it, as the check at the end of that step would have. A
     // non-finite position ends this step: its pairs would read as apart (a NaN overlap is not
     // > 0), so no force or velocity would ever show it.
     if (!std::isfinite(my_owed) || !std::isfinite(my_positions)) return;
-    const double my_travel = std::sqrt(largest.speed_sq_bound()) * dt;
+    const double my_travel = std::sqrt(all.speed_sq_bound()) * dt;
     const bool my_stale = bounds.stale_after(my_travel, factor);
     if (t == 0) smallest = my_smallest, travel = my_travel, stale = my_stale;
     if (my_stale) {

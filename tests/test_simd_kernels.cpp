@@ -338,15 +338,19 @@ TEST(TouchingList, VectorScanListsThePairsInContactInOrderForAnyRange) {
 }
 
 TEST(SimdKernel, BatchesOfApartPairsAreResetLikeTheReference) {
-  // The first 24 pairs (three 8-lane batches) are moved apart, with their old history left in
-  // place: the fast path for all-apart batches must give the reference's result (N8).
+  // The first 24 pairs (three 8-lane batches) and the last 5 (the remainder after 7 batches of
+  // 8, computed in one staged batch) are moved apart, with their old history left in place: the
+  // fast path for all-apart batches must give the reference's result (N8).
   const ContactParams p = paper_params();
   Arrays ref = random_contacts(61, p, 11);
-  for (std::size_t k = 0; k < 24; ++k) ref.x[2 * k] += 0.1;
+  auto apart = [](std::size_t k) { return k < 24 || k >= 56; };
+  for (std::size_t k = 0; k < 61; ++k)
+    if (apart(k)) ref.x[2 * k] += 0.1;
   Arrays simd = ref;
   reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, 61, 1.0, p, 1e-6);
   contact_loop_simd(SimdArch::Best, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, 61, 1.0, p, 1e-6);
-  for (std::size_t k = 0; k < 24; ++k) {
+  for (std::size_t k = 0; k < 61; ++k) {
+    if (!apart(k)) continue;
     EXPECT_EQ(simd.flags[k], kApartZeroed);
     for (const auto& h : simd.h) EXPECT_EQ(h[k], 0.0);
   }
@@ -354,7 +358,8 @@ TEST(SimdKernel, BatchesOfApartPairsAreResetLikeTheReference) {
   // A second pass with the pairs farther apart: the marked batches skip all but their overlaps,
   // which must be the new ones; the results and history they skip are the zeros already there.
   for (Arrays* a : {&ref, &simd})
-    for (std::size_t k = 0; k < 24; ++k) a->x[2 * k] += 0.05;
+    for (std::size_t k = 0; k < 61; ++k)
+      if (apart(k)) a->x[2 * k] += 0.05;
   reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, 61, 1.0, p, 1e-6);
   contact_loop_simd(SimdArch::Best, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, 61, 1.0, p, 1e-6);
   expect_same(ref, simd, 61);

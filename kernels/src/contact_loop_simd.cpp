@@ -2,6 +2,7 @@
 
 #include <xsimd/xsimd.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstring>
@@ -292,38 +293,65 @@ SWELL_INLINE void block(const ParticleView& p, const Pairs& pairs, const History
   }
 }
 
-// The deferred pairs in full batches: their pair indices, history and results are copied into
-// a batch-sized staging block, the law runs on it, and the results are copied back.
+// Up to one batch of pairs, `count` of them from `list`, through the law at once: their
+// indices, history, flags and results copied into a batch-sized staging block, the lanes past
+// `count` filled with copies of the first pair, and the first `count` lanes' results copied
+// back. A lane's result depends on its own pair only, so a pair gets the same bits here as in
+// place or alone.
 template <class T>
-void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& h, const PairResultView& out,
-                  const Deferred& list, const LoopConstants& c) {
+SWELL_INLINE void staged_block(const ParticleView& p, const Pairs& pairs, const HistoryView& h,
+                               const PairResultView& out, const std::int32_t* list, std::size_t count,
+                               const LoopConstants& c) {
   constexpr std::size_t W = Traits<T>::width;
   const std::array<double*, 10> history = history_fields(h), forces = force_fields(out);
-  std::size_t d = 0;
-  for (; d + W <= list.size(); d += W) {
-    alignas(64) std::int32_t si[W], sj[W], si_row[W], sj_row[W];
-    alignas(64) double sh[10][W], so[10][W], s_overlap[W];
-    alignas(64) std::uint8_t sf[W];
-    for (std::size_t l = 0; l < W; ++l) {
-      const auto q = static_cast<std::size_t>(list[d + l]);
-      si[l] = pairs.i[q], sj[l] = pairs.j[q];
-      si_row[l] = pairs.i_row[q - pairs.row_base], sj_row[l] = pairs.j_row[q - pairs.row_base];
-      for (std::size_t f = 0; f < 10; ++f) sh[f][l] = history[f][q];
-    }
-    const Pairs staged_pairs{si, sj, si_row, sj_row, 0};
-    const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
-    const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
-                                        so[6], so[7], so[8], so[9], s_overlap, sf};
-    block<T>(p, staged_pairs, staged_history, staged_results, 0, c, nullptr);
-    for (std::size_t l = 0; l < W; ++l) {
-      const auto q = static_cast<std::size_t>(list[d + l]);
-      for (std::size_t f = 0; f < 10; ++f) history[f][q] = sh[f][l], forces[f][q] = so[f][l];
-      out.overlap[q] = s_overlap[l];
-      out.flags[q] = sf[l];
-    }
+  alignas(64) std::int32_t si[W], sj[W], si_row[W], sj_row[W];
+  alignas(64) double sh[10][W], s_overlap[W];
+  // Zeros: a batch of pairs all apart and zeroed before writes no result (block), and its
+  // pairs' results are zeros.
+  alignas(64) double so[10][W] = {};
+  alignas(64) std::uint8_t sf[W];
+  for (std::size_t l = 0; l < W; ++l) {
+    const auto q = static_cast<std::size_t>(list[l < count ? l : 0]);
+    si[l] = pairs.i[q], sj[l] = pairs.j[q];
+    si_row[l] = pairs.i_row[q - pairs.row_base], sj_row[l] = pairs.j_row[q - pairs.row_base];
+    for (std::size_t f = 0; f < 10; ++f) sh[f][l] = history[f][q];
+    sf[l] = out.flags[q];  // read where every lane is apart (block's test of pairs zeroed before)
   }
-  for (; d < list.size(); ++d)
-    block<double>(p, pairs, h, out, static_cast<std::size_t>(list[d]), c, nullptr);
+  const Pairs staged_pairs{si, sj, si_row, sj_row, 0};
+  const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
+  const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
+                                      so[6], so[7], so[8], so[9], s_overlap, sf};
+  block<T>(p, staged_pairs, staged_history, staged_results, 0, c, nullptr);
+  for (std::size_t l = 0; l < count; ++l) {
+    const auto q = static_cast<std::size_t>(list[l]);
+    for (std::size_t f = 0; f < 10; ++f) history[f][q] = sh[f][l], forces[f][q] = so[f][l];
+    out.overlap[q] = s_overlap[l];
+    out.flags[q] = sf[l];
+  }
+}
+
+// Fewer pairs than a batch holds, `count` of them from `list`: one pair alone at T = double,
+// more in one staged batch. The law of one contact is a chain of dependent operations that
+// takes about as long as a batch of eight (bench_kernels: 53 ns a pair alone, 7 pairs 370 ns
+// one after another), so a batch pays from two pairs on.
+// Not inlined: a second copy of the law in a loop made that loop's batches 5-13% slower.
+template <class T>
+[[gnu::noinline]] void remainder(const ParticleView& p, const Pairs& pairs, const HistoryView& h,
+                                 const PairResultView& out, const std::int32_t* list, std::size_t count,
+                                 const LoopConstants& c) {
+  if (count == 1) block<double>(p, pairs, h, out, static_cast<std::size_t>(list[0]), c, nullptr);
+  else if (count > 1) staged_block<T>(p, pairs, h, out, list, count, c);
+}
+
+// The deferred pairs in full batches, staged (staged_block), then the remainder. Not inlined
+// into loop, for the reason given at remainder.
+template <class T>
+[[gnu::noinline]] void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& h, const PairResultView& out,
+                  const Deferred& list, const LoopConstants& c) {
+  constexpr std::size_t W = Traits<T>::width;
+  std::size_t d = 0;
+  for (; d + W <= list.size(); d += W) staged_block<T>(p, pairs, h, out, list.data() + d, W, c);
+  if (d < list.size()) remainder<T>(p, pairs, h, out, list.data() + d, list.size() - d, c);
 }
 
 // Every lane's result depends on that pair alone (batch-level tests only skip work), so the
@@ -360,7 +388,11 @@ void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, co
   }
   std::size_t k = begin;
   for (; k + W <= end; k += W) block<T>(p, with_rows, h, out, k, c, &deferred);
-  for (; k < end; ++k) block<double>(p, with_rows, h, out, k, c, nullptr);
+  if (k < end) {
+    std::int32_t rest[W];
+    for (std::size_t l = 0; l < end - k; ++l) rest[l] = static_cast<std::int32_t>(k + l);
+    remainder<T>(p, with_rows, h, out, rest, end - k, c);
+  }
   run_deferred<T>(p, with_rows, h, out, deferred, c);
 }
 

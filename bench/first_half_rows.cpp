@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
   std::sort(us_before.begin(), us_before.end());
   std::sort(us_now.begin(), us_now.end());
   const bool same = std::memcmp(before.particles, now.particles, 20 * n * sizeof(double)) == 0 &&
-                    f_before.speed_sq_bound() == f_now.speed_sq_bound() && f_before.min_radius == f_now.min_radius;
+                    f_before.speed_sq_bound() == f_now.speed_sq_bound();
   std::printf("N = %zu: two particles a 256-bit vector %.3f us a step, one a 512-bit vector (the engine's) %.3f us, ratio %.3f; %s\n", n,
               us_before[kRounds / 2], us_now[kRounds / 2], us_before[kRounds / 2] / us_now[kRounds / 2],
               same ? "the same bits" : "NOT the same bits");

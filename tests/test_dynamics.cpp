@@ -242,6 +242,42 @@ TEST(Growth, EveryParticleKeepsItsVelocityThroughGrowth) {
   EXPECT_GT(sim.particles().radius[0], sim.config().system.radius);
 }
 
+TEST(Growth, TrackedSmallestRadiusIsTheSmallestRadiusBitForBit) {
+  // The step takes the overlap check's smallest radius from the one tracked through the growth
+  // factors, not from a scan of the radii: both must agree to the bit, with the radii spread
+  // by the caller (who may change them between steps), in rows and in arrays.
+  for (const bool rows : {true, false}) {
+    swell::Simulation sim(config_with(small_system(), {"growth.target_volume_fraction=0.45"}));
+    sim.set_particle_rows(rows);
+    auto smallest = [&sim] {
+      const auto& r = sim.particles().radius;
+      return *std::min_element(r.begin(), r.end());
+    };
+    auto& p = sim.mutable_particles();
+    const double a0 = p.radius[0], density = sim.config().system.density;
+    for (std::size_t k = 0; k < p.size(); ++k)
+      p.set_radius(k, a0 * (1.0 - 0.2 * static_cast<double>((37 * k + 11) % p.size()) / static_cast<double>(p.size())),
+                   density);
+    sim.refresh();
+    ASSERT_LT(smallest(), a0);
+    std::int64_t steps = 0;
+    while (!sim.finished()) {
+      sim.step();
+      if (++steps % 50 == 0 || sim.finished()) {
+        ASSERT_EQ(sim.export_state().min_radius, smallest()) << "step " << steps;
+      }
+    }
+    if (rows) {
+      EXPECT_GT(sim.row_steps(), 0) << "no step in rows";
+    }
+    // The caller shrinks one radius: the next step's check must see it.
+    sim.mutable_particles().set_radius(5, 0.5 * smallest(), density);
+    sim.set_phase(swell::Phase::Relaxation);
+    sim.step();
+    EXPECT_EQ(sim.export_state().min_radius, smallest());
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Determinism.
 

@@ -135,14 +135,13 @@ void expect_forms_agree(std::size_t begin, std::size_t end) {
   for (int c = 0; c < 3; ++c) EXPECT_EQ(fb.largest_sq[c], largest[c]) << "component " << c;
   EXPECT_GE(fb.speed_sq_bound(), exact);
   EXPECT_LE(fb.speed_sq_bound(), 3.0 * exact * (1.0 + 1e-15));
-  EXPECT_EQ(fa.min_radius, fb.min_radius);
   // Only the checks' finiteness is read: they add in different orders.
   EXPECT_TRUE(std::isfinite(fb.owed_check) && std::isfinite(fb.position_check));
 }
 
 // The AVX-512 first half (one particle a 512-bit vector), which the engine takes in such builds,
 // writes every bit of the rows as the AVX2 form does, also on ranges of odd length and with an
-// odd start, and finds the same largest speed and smallest radius.
+// odd start, and finds the same largest squares of the velocity components.
 TEST(ParticleRows, FirstHalfFormsGiveTheSameBits) {
   for (const auto& [begin, end] : {std::pair<std::size_t, std::size_t>{0, 37}, {0, 36}, {3, 20}, {5, 6}, {8, 8}}) {
     expect_forms_agree<true, true>(begin, end);

@@ -35,7 +35,6 @@ struct FirstHalf {
   // the end, so that the bound does not depend on how the particles were split into chunks and
   // threads.
   double largest_sq[3] = {0.0, 0.0, 0.0};
-  double min_radius = std::numeric_limits<double>::infinity();  // for the overlap check
   double owed_check = 0.0;    // finite iff every full-step velocity of the owed kick is
   double position_check = 0.0;  // finite iff every new position is
   double speed_sq_bound() const { return largest_sq[0] + largest_sq[1] + largest_sq[2]; }
@@ -43,7 +42,6 @@ struct FirstHalf {
   // in that order). A default FirstHalf is that of no particle.
   void add(const FirstHalf& o) {
     for (int c = 0; c < 3; ++c) largest_sq[c] = std::max(largest_sq[c], o.largest_sq[c]);
-    min_radius = std::min(min_radius, o.min_radius);
     owed_check += o.owed_check;
     position_check += o.position_check;
   }
@@ -70,7 +68,7 @@ FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std:
   const __m256d drift = _mm256_setr_pd(dt, dt, dt, 0.0);
   const __m256d inverses = _mm256_setr_pd(inv3, inv5, inv3, inv5);
   const __m256d minus_gb = _mm256_set1_pd(-gamma_b), minus_gbr = _mm256_set1_pd(-gamma_br), zero = _mm256_setzero_pd();
-  __m256d largest = zero, smallest = _mm256_set1_pd(std::numeric_limits<double>::infinity()), check = zero;
+  __m256d largest = zero, check = zero;
   __m256d positions = zero;
   auto two = [&](double* p1, double* q1, double* p2, double* q2) __attribute__((always_inline)) {
     __m256d a1 = _mm256_load_pd(p1), b1 = _mm256_load_pd(p1 + 4);
@@ -110,7 +108,6 @@ FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std:
     _mm_store_pd(q2 + 4, _mm256_extractf128_pd(d, 1));
     // The largest squares of vx, vy and vz (lane 3, wx wx, is not read).
     largest = _mm256_max_pd(_mm256_max_pd(_mm256_mul_pd(b1, b1), _mm256_mul_pd(b2, b2)), largest);
-    smallest = _mm256_min_pd(r, smallest);
   };
   std::size_t i = begin;
   for (; i + 2 <= end; i += 2) two(P + 12 * i, FR + 8 * i, P + 12 * (i + 1), FR + 8 * (i + 1));
@@ -119,9 +116,9 @@ FirstHalf rows_first_half_avx2(double* __restrict P, double* __restrict FR, std:
     std::memcpy(copy_p, P + 12 * i, sizeof copy_p), std::memcpy(copy_q, FR + 8 * i, sizeof copy_q);
     two(P + 12 * i, FR + 8 * i, copy_p, copy_q);
   }
-  alignas(32) double l[4], s[4], c4[4], x4[4];
-  _mm256_store_pd(l, largest), _mm256_store_pd(s, smallest), _mm256_store_pd(c4, check), _mm256_store_pd(x4, positions);
-  return {{l[0], l[1], l[2]}, std::min(s[0], s[2]), c4[0] + c4[1] + c4[2] + c4[3], x4[0] + x4[1] + x4[2]};
+  alignas(32) double l[4], c4[4], x4[4];
+  _mm256_store_pd(l, largest), _mm256_store_pd(c4, check), _mm256_store_pd(x4, positions);
+  return {{l[0], l[1], l[2]}, c4[0] + c4[1] + c4[2] + c4[3], x4[0] + x4[1] + x4[2]};
 }
 
 #if defined(__AVX512F__)
@@ -162,10 +159,9 @@ FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, st
   // dependent adds are half as long.
   __m512d check[2] = {_mm512_setzero_pd(), _mm512_setzero_pd()};
   __m256d positions[2] = {_mm256_setzero_pd(), _mm256_setzero_pd()};
-  __m256d smallest = _mm256_set1_pd(std::numeric_limits<double>::infinity());
   __m512d largest = _mm512_setzero_pd();
-  // One particle's first half; returns its new [vx vy vz wx] and sets r to its new radius.
-  auto one = [&](std::size_t i, int set, __m512d& r) __attribute__((always_inline)) {
+  // One particle's first half; returns its new [vx vy vz wx].
+  auto one = [&](std::size_t i, int set) __attribute__((always_inline)) {
     double* p = P + 12 * i;
     double* q = FR + 8 * i;
     __m512d vw = _mm512_loadu_pd(p + 4);
@@ -181,7 +177,7 @@ FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, st
     // pipe the multiplications need (the loop 1.08 times as fast without them).
     __m512d old_r = _mm512_set1_pd(p[3]);
     __asm__("" : "+v"(old_r));
-    r = Grow ? _mm512_mul_pd(old_r, factor_v) : old_r;
+    const __m512d r = Grow ? _mm512_mul_pd(old_r, factor_v) : old_r;
     const __m256d v = low_half(vw);
     // x + v dt in lanes 0-2, the new radius in lane 3.
     const __m256d x = _mm256_mask_add_pd(low_half(r), 0x7, _mm256_load_pd(p), _mm256_mul_pd(v, drift));
@@ -201,23 +197,19 @@ FirstHalf rows_first_half_avx512(double* __restrict P, double* __restrict FR, st
   };
   std::size_t i = begin;
   for (; i + 2 <= end; i += 2) {
-    __m512d r1, r2;
-    const __m256d v1 = one(i, 0, r1), v2 = one(i + 1, 1, r2);
+    const __m256d v1 = one(i, 0), v2 = one(i + 1, 1);
     speeds(v1, v2);
-    smallest = _mm256_min_pd(_mm256_min_pd(low_half(r1), low_half(r2)), smallest);
   }
   if (i < end) {
-    __m512d r1;
-    const __m256d v1 = one(i, 0, r1);
+    const __m256d v1 = one(i, 0);
     speeds(v1, v1);
-    smallest = _mm256_min_pd(low_half(r1), smallest);
   }
-  alignas(64) double l[8], s[4], c8[8], x4[4];
-  _mm512_store_pd(l, largest), _mm256_store_pd(s, smallest), _mm512_store_pd(c8, _mm512_add_pd(check[0], check[1]));
+  alignas(64) double l[8], c8[8], x4[4];
+  _mm512_store_pd(l, largest), _mm512_store_pd(c8, _mm512_add_pd(check[0], check[1]));
   _mm256_store_pd(x4, _mm256_add_pd(positions[0], positions[1]));
   double c = 0.0;
   for (double v : c8) c += v;
-  return {{std::max(l[0], l[4]), std::max(l[1], l[5]), std::max(l[2], l[6])}, s[0], c, x4[0] + x4[1] + x4[2]};
+  return {{std::max(l[0], l[4]), std::max(l[1], l[5]), std::max(l[2], l[6])}, c, x4[0] + x4[1] + x4[2]};
 }
 #endif
 

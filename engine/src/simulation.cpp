@@ -311,9 +311,9 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
                           double factor, double density, double gamma_b, double gamma_br) {
   const double f2 = factor * factor;
   const double inv3 = 1.0 / (f2 * factor), inv5 = inv3 / f2;
-  double max_vx_sq = 0.0, max_vy_sq = 0.0, max_vz_sq = 0.0, min_radius = std::numeric_limits<double>::infinity();
+  double max_vx_sq = 0.0, max_vy_sq = 0.0, max_vz_sq = 0.0;
   double check = 0.0, position_check = 0.0;
-#pragma omp simd reduction(max : max_vx_sq, max_vy_sq, max_vz_sq) reduction(min : min_radius) reduction(+ : check, position_check)
+#pragma omp simd reduction(max : max_vx_sq, max_vy_sq, max_vz_sq) reduction(+ : check, position_check)
   for (std::size_t i = begin; i < end; ++i) {
     double ux = k.vx[i], uy = k.vy[i], uz = k.vz[i], ox = k.wx[i], oy = k.wy[i], oz = k.wz[i];
     if constexpr (Owed) {
@@ -348,9 +348,8 @@ FirstHalf kick_drift_grow(Kinematics k, std::size_t begin, std::size_t end, doub
     max_vx_sq = std::max(max_vx_sq, vx * vx);
     max_vy_sq = std::max(max_vy_sq, vy * vy);
     max_vz_sq = std::max(max_vz_sq, vz * vz);
-    min_radius = std::min(min_radius, r);
   }
-  return {{max_vx_sq, max_vy_sq, max_vz_sq}, min_radius, check, position_check};
+  return {{max_vx_sq, max_vy_sq, max_vz_sq}, check, position_check};
 }
 
 // The end of a step for particles [begin, end): with AddSums the second part's sums are added
@@ -746,6 +745,8 @@ void Simulation::check_particles() {
     throw std::invalid_argument(fmt::format("particles set by the caller: particle {} (id {}): {}", bad->index,
                                             particles_.id[bad->index], what));
   }
+  // The caller may have changed radii: D3 and the overlap check take the smallest.
+  if (particles_.size()) min_radius_ = *std::min_element(particles_.radius.begin(), particles_.radius.end());
   particles_unchecked_ = false;
 }
 
@@ -815,7 +816,11 @@ void Simulation::take_step(bool defer_kick) {
   const PairList::Bounds bounds = pairs_.bounds();
   bool stale = false;  // the decisions of thread 0, which all threads make alike
   std::exception_ptr failure;
-  double smallest = 0.0, travel = 0.0;
+  double travel = 0.0;
+  // The overlap check's smallest radius. Every radius grows by the same factor, and a rounded
+  // product is monotone in its factors, so the smallest radius times the factor, rounded, is the
+  // smallest of the grown radii, bit for bit: no scan of the radii is needed.
+  const double smallest = min_radius_;
   // The end of the step for particles [begin, end): the second part's sums added first if
   // any, then the second half kick, unless it is deferred.
   auto second_half = [&](std::size_t begin, std::size_t end) {
@@ -867,7 +872,7 @@ void Simulation::take_step(bool defer_kick) {
     // Every thread combines the same partial results in the same order and so decides alike.
     FirstHalf all;
     for (int u = 0; u < count; ++u) all.add(first_of[u]);
-    const double my_smallest = all.min_radius, my_owed = all.owed_check, my_positions = all.position_check;
+    const double my_owed = all.owed_check, my_positions = all.position_check;
     if (t == 0) owed_check = my_owed, position_check = my_positions;
     // A non-finite velocity of the owed kick ends the previous step's run before any kernel
     // sees a position moved by it, as the check at the end of that step would have. A
@@ -876,7 +881,7 @@ void Simulation::take_step(bool defer_kick) {
     if (!std::isfinite(my_owed) || !std::isfinite(my_positions)) return;
     const double my_travel = std::sqrt(all.speed_sq_bound()) * dt;
     const bool my_stale = bounds.stale_after(my_travel, factor);
-    if (t == 0) smallest = my_smallest, travel = my_travel, stale = my_stale;
+    if (t == 0) travel = my_travel, stale = my_stale;
     if (my_stale) {
 #pragma omp single
       {
@@ -905,7 +910,7 @@ void Simulation::take_step(bool defer_kick) {
     const kernels::ParticleView view = kernel_view();
     for (int part = t; part < kParts; part += count) largest_of[part] = contact_part(dt, part, view);
 #pragma omp barrier
-    if (!within_limit(largest_of, config_.safety.max_overlap * my_smallest)) return;  // check_overlaps() below decides
+    if (!within_limit(largest_of, config_.safety.max_overlap * smallest)) return;  // check_overlaps() below decides
     check_of[t] = second_half(begin, end);
   };
   if (threads > 1) {

@@ -333,8 +333,8 @@ SWELL_INLINE void staged_block(const ParticleView& p, const Pairs& pairs, const 
 // Fewer pairs than a batch holds, `count` of them from `list`: one pair alone at T = double,
 // more in one staged batch. The law of one contact is a chain of dependent operations that
 // takes about as long as a batch of eight (bench_kernels: 53 ns a pair alone, 7 pairs 370 ns
-// one after another), so a batch pays from two pairs on.
-// Not inlined: a second copy of the law in a loop made that loop's batches 5-13% slower.
+// one after another), so a batch pays from two pairs on. Not inlined: a second copy of the law
+// in the loop that calls it made that loop's batches 5-13% slower.
 template <class T>
 [[gnu::noinline]] void remainder(const ParticleView& p, const Pairs& pairs, const HistoryView& h,
                                  const PairResultView& out, const std::int32_t* list, std::size_t count,
@@ -346,8 +346,8 @@ template <class T>
 // The deferred pairs in full batches, staged (staged_block), then the remainder. Not inlined
 // into loop, for the reason given at remainder.
 template <class T>
-[[gnu::noinline]] void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& h, const PairResultView& out,
-                  const Deferred& list, const LoopConstants& c) {
+[[gnu::noinline]] void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& h,
+                                    const PairResultView& out, const Deferred& list, const LoopConstants& c) {
   constexpr std::size_t W = Traits<T>::width;
   std::size_t d = 0;
   for (; d + W <= list.size(); d += W) staged_block<T>(p, pairs, h, out, list.data() + d, W, c);
@@ -388,11 +388,8 @@ void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, co
   }
   std::size_t k = begin;
   for (; k + W <= end; k += W) block<T>(p, with_rows, h, out, k, c, &deferred);
-  if (k < end) {
-    std::int32_t rest[W];
-    for (std::size_t l = 0; l < end - k; ++l) rest[l] = static_cast<std::int32_t>(k + l);
-    remainder<T>(p, with_rows, h, out, rest, end - k, c);
-  }
+  // The pairs after the last full batch join the deferred ones, which they fill up.
+  for (; k < end; ++k) deferred.push_back(static_cast<std::int32_t>(k));
   run_deferred<T>(p, with_rows, h, out, deferred, c);
 }
 

@@ -278,6 +278,20 @@ TEST(Growth, TrackedSmallestRadiusIsTheSmallestRadiusBitForBit) {
   }
 }
 
+TEST(Growth, AStateWhoseSmallestRadiusIsNotItsRadiiIsRefused) {
+  swell::Simulation sim(config_with(small_system(), {"growth.target_volume_fraction=0.2"}));
+  for (int k = 0; k < 100; ++k) sim.step();
+  swell::SimulationState state = sim.export_state();
+  EXPECT_NO_THROW(swell::Simulation::from_state(sim.config(), sim.kernel(), state));
+  state.particles.radius[3] *= 0.75;  // one particle shrunk, min_radius left as it was
+  try {
+    swell::Simulation::from_state(sim.config(), sim.kernel(), state);
+    ADD_FAILURE() << "no std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("is not the smallest particle radius"));
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Determinism.
 

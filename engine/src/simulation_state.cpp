@@ -2,6 +2,7 @@
 // of simulation.cpp so that the time step and its snapshot can change independently.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "swell/engine/simulation.hpp"
@@ -71,6 +72,9 @@ Simulation::Simulation(Config config, KernelKind kernel, SimulationState&& s)
   require(s.results.flags.size() == m && s.results.fx.size() == m, "pair results do not match the pair list");
   const std::size_t rows = s.history_keyed_apart ? s.history_keys.size() : m;
   require(s.history.size() == rows, "history rows do not match their keys");
+  // The overlap check and D3 take the smallest radius from min_radius, not from the radii.
+  require(n == 0 || s.min_radius == *std::min_element(s.particles.radius.begin(), s.particles.radius.end()),
+          fmt::format("min_radius = {} is not the smallest particle radius", s.min_radius));
   particles_ = std::move(s.particles);
   pairs_.import_state(s.pairs);
   neighbors_.import_state(s.neighbors);

@@ -819,7 +819,8 @@ void Simulation::take_step(bool defer_kick) {
   double travel = 0.0;
   // The overlap check's smallest radius. Every radius grows by the same factor, and a rounded
   // product is monotone in its factors, so the smallest radius times the factor, rounded, is the
-  // smallest of the grown radii, bit for bit: no scan of the radii is needed.
+  // smallest of the grown radii, bit for bit: no scan of the radii is needed (check_particles
+  // takes it from the radii after the caller's changes).
   const double smallest = min_radius_;
   // The end of the step for particles [begin, end): the second part's sums added first if
   // any, then the second half kick, unless it is deferred.

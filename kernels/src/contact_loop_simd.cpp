@@ -330,28 +330,20 @@ SWELL_INLINE void staged_block(const ParticleView& p, const Pairs& pairs, const 
   }
 }
 
-// Fewer pairs than a batch holds, `count` of them from `list`: one pair alone at T = double,
-// more in one staged batch. The law of one contact is a chain of dependent operations that
-// takes about as long as a batch of eight (bench_kernels: 53 ns a pair alone, 7 pairs 370 ns
-// one after another), so a batch pays from two pairs on. Not inlined: a second copy of the law
-// in the loop that calls it made that loop's batches 5-13% slower.
-template <class T>
-[[gnu::noinline]] void remainder(const ParticleView& p, const Pairs& pairs, const HistoryView& h,
-                                 const PairResultView& out, const std::int32_t* list, std::size_t count,
-                                 const LoopConstants& c) {
-  if (count == 1) block<double>(p, pairs, h, out, static_cast<std::size_t>(list[0]), c, nullptr);
-  else if (count > 1) staged_block<T>(p, pairs, h, out, list, count, c);
-}
-
-// The deferred pairs in full batches, staged (staged_block), then the remainder. Not inlined
-// into loop, for the reason given at remainder.
+// The deferred pairs (with the pairs after the last full batch of the loop) in batches,
+// staged (staged_block); a last single pair alone at T = double. The law of one contact is a
+// chain of dependent operations that takes about as long as a batch of eight (bench_kernels:
+// 53 ns a pair alone, 7 pairs 370 ns one after another), so a batch pays from two pairs on. Not
+// inlined into loop: a second copy of the law in the loop made the steps 5-13% slower.
 template <class T>
 [[gnu::noinline]] void run_deferred(const ParticleView& p, const Pairs& pairs, const HistoryView& h,
                                     const PairResultView& out, const Deferred& list, const LoopConstants& c) {
   constexpr std::size_t W = Traits<T>::width;
-  std::size_t d = 0;
-  for (; d + W <= list.size(); d += W) staged_block<T>(p, pairs, h, out, list.data() + d, W, c);
-  if (d < list.size()) remainder<T>(p, pairs, h, out, list.data() + d, list.size() - d, c);
+  for (std::size_t d = 0; d < list.size(); d += W) {
+    const std::size_t count = std::min(W, list.size() - d);
+    if (count == 1) block<double>(p, pairs, h, out, static_cast<std::size_t>(list[d]), c, nullptr);
+    else staged_block<T>(p, pairs, h, out, list.data() + d, count, c);
+  }
 }
 
 // Every lane's result depends on that pair alone (batch-level tests only skip work), so the

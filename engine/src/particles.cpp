@@ -1,5 +1,6 @@
 #include "swell/engine/particles.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -45,6 +46,10 @@ std::vector<std::size_t> Particles::index_by_id() const {
   std::vector<std::size_t> index(size());
   for (std::size_t k = 0; k < size(); ++k) index[static_cast<std::size_t>(id[k])] = k;
   return index;
+}
+
+double Particles::smallest_radius() const {
+  return size() ? *std::min_element(radius.begin(), radius.end()) : 0.0;
 }
 
 std::optional<Particles::BadParticle> Particles::first_bad_particle() const {

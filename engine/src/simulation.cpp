@@ -635,9 +635,7 @@ void Simulation::add_contact_forces(double dt) {
   const kernels::ParticleView view = kernel_view();
   if (view.packed) kernels::pack_particles(view, particles_.size(), packed_.data());
   const double largest[2] = {contact_part(dt, 0, view), contact_part(dt, 1, view)};
-  const Particles& p = particles_;
-  const double smallest = p.size() ? *std::min_element(p.radius.begin(), p.radius.end()) : 0.0;
-  if (!within_limit(largest, config_.safety.max_overlap * smallest)) check_overlaps();
+  if (!within_limit(largest, config_.safety.max_overlap * min_radius_)) check_overlaps();
   if (part_boundary() < pairs_.size())
     finish_particles<true, false>(Kinematics(particles_), scratch_sums(part_sums_, particles_.size()), 0,
                                   particles_.size(), 0.0);
@@ -746,7 +744,7 @@ void Simulation::check_particles() {
                                             particles_.id[bad->index], what));
   }
   // The caller may have changed radii: D3 and the overlap check take the smallest.
-  if (particles_.size()) min_radius_ = *std::min_element(particles_.radius.begin(), particles_.radius.end());
+  min_radius_ = particles_.smallest_radius();
   particles_unchecked_ = false;
 }
 
@@ -964,7 +962,7 @@ void Simulation::adopt_state(double time, Phase phase) {
   time_ = time;
   set_phase(phase);
   volume_fraction_ = actual_volume_fraction();
-  min_radius_ = *std::min_element(particles_.radius.begin(), particles_.radius.end());
+  min_radius_ = particles_.smallest_radius();
   next_reorder_step_ = steps_;  // a state from elsewhere has no locality yet
   rebuild_pairs(true);
   // Forces for the first half kick, from the stored state; the stored history must not be

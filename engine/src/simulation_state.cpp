@@ -2,7 +2,6 @@
 // of simulation.cpp so that the time step and its snapshot can change independently.
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <stdexcept>
 
 #include "swell/engine/simulation.hpp"
@@ -73,7 +72,7 @@ Simulation::Simulation(Config config, KernelKind kernel, SimulationState&& s)
   const std::size_t rows = s.history_keyed_apart ? s.history_keys.size() : m;
   require(s.history.size() == rows, "history rows do not match their keys");
   // The overlap check and D3 take the smallest radius from min_radius, not from the radii.
-  require(n == 0 || s.min_radius == *std::min_element(s.particles.radius.begin(), s.particles.radius.end()),
+  require(s.min_radius == s.particles.smallest_radius(),
           fmt::format("min_radius = {} is not the smallest particle radius", s.min_radius));
   particles_ = std::move(s.particles);
   pairs_.import_state(s.pairs);

@@ -42,6 +42,7 @@ struct Particles {
     bool bad_id() const { return std::string_view(property) == "id"; }
   };
   std::optional<BadParticle> first_bad_particle() const;
+  double smallest_radius() const;  // 0 for no particle
   // Sets radius, mass and inverse inertia of particle k from its radius (model.md section 0).
   void set_radius(std::size_t k, double r, double density);
   // inv_mass = 1 / mass and inv_inertia from mass and radius, for every particle (the time step

@@ -53,18 +53,22 @@ struct Contacts {
       h[0][k] = delta * 1.2;
       for (int c = 1; c < 10; ++c) h[c][k] = 1e-7 * u(rng);
     }
+    block();
   }
   ParticleView particles() const {
     return {p[0].data(), p[1].data(), p[2].data(), p[3].data(), p[4].data(), p[5].data(), p[6].data(), p[7].data(), p[8].data(), p[9].data()};
   }
   PairView pairs() const { return {i.data(), j.data()}; }
-  HistoryView history() {
-    return {h[0].data(), h[1].data(), h[2].data(), h[3].data(), h[4].data(), h[5].data(), h[6].data(), h[7].data(), h[8].data(), h[9].data()};
+  // The history and the results as the loops keep them (kernels/arrays.hpp), made from h.
+  std::vector<double, Aligned64<double>> history_blocks, result_blocks;
+  void block() {
+    const std::size_t m = flags.size();
+    history_blocks.assign(blocked_size(m), 0.0), result_blocks.assign(blocked_size(m), 0.0);
+    for (std::size_t k = 0; k < m; ++k)
+      for (std::size_t f = 0; f < kBlockFields; ++f) history_blocks[blocked_slot(k) + kPairBlock * f] = h[f][k];
   }
-  PairResultView results() {
-    return {out[0].data(), out[1].data(), out[2].data(), out[3].data(), out[4].data(), out[5].data(),
-            out[6].data(), out[7].data(), out[8].data(), out[9].data(), out[10].data(), flags.data()};
-  }
+  HistoryView history() { return blocked_history(history_blocks.data()); }
+  PairResultView results() { return blocked_results(result_blocks.data(), out[10].data(), flags.data()); }
 };
 
 ContactParams params() {
@@ -170,8 +174,9 @@ BENCHMARK(BM_SimdKernelThreads)->Args({7000, 1})->Args({7000, 2})->UseRealTime()
 BENCHMARK(BM_ReferenceKernel)->Arg(7000);
 BENCHMARK(BM_SimdKernelLong)->ArgsProduct({{1000, 7000, 50000, 400000}, {0, 1}});
 // 64 contacts (what the kernel reads and writes: 128 packed rows, histories and results, about
-// 23 kB) stay in L1; 7000 (about 2.5 MB) do not fit in L2. Their rates within about a tenth of
-// each other say that the kernel hardly waits on memory (docs/benchmarks.md, fifteenth session).
+// 23 kB) stay in L1; 7000 (about 2.5 MB) do not fit in L2. With the history and results in twenty
+// arrays the 7000 case took about 1.2 times as long as in blocks of eight pairs, the 64 case
+// about the same (docs/benchmarks.md, "Thirtieth session"): the kernel did wait on memory there.
 BENCHMARK(BM_SimdKernel)
     ->Args({64, static_cast<int>(SimdArch::Best), 1})
     ->Args({7000, static_cast<int>(SimdArch::Best), 0})

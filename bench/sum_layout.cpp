@@ -128,8 +128,11 @@ int main(int argc, char** argv) {
     const swell::PairResults& r = sim->pair_results();
     const std::int32_t* pi = sim->pairs().first().data();
     const std::int32_t* pj = sim->pairs().second().data();
-    const Terms ci{r.fx.data(), r.fy.data(), r.fz.data(), r.tix.data(), r.tiy.data(), r.tiz.data()};
-    const Terms cj{r.fx.data(), r.fy.data(), r.fz.data(), r.tjx.data(), r.tjy.data(), r.tjz.data()};
+    // The results as columns, one array per field, as the engine kept them before blocking them.
+    std::vector<double> c[9];
+    for (std::size_t f = 0; f < 9; ++f) c[f] = r.column(f);
+    const Terms ci{c[0].data(), c[1].data(), c[2].data(), c[3].data(), c[4].data(), c[5].data()};
+    const Terms cj{c[0].data(), c[1].data(), c[2].data(), c[6].data(), c[7].data(), c[8].data()};
     const std::size_t n = sim->particles().size();
     std::vector<double> arrays(6 * n, 0.0), storage(kRow * n + kRow, 0.0);
     double* rows = storage.data() + (kRow - reinterpret_cast<std::uintptr_t>(storage.data()) / 8 % kRow) % kRow;

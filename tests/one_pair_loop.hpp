@@ -31,6 +31,8 @@ inline OnePairResult contact_loop_one_pair(const kernels::reference::Vec3& ri, c
          oy = h.torsion_spring.y(), oz = h.torsion_spring.z();
   double fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, fn, ov;
   std::uint8_t flags;
+  // One pair, pair 0: its slot in every blocked field is 0 (kernels::blocked_slot), so one
+  // double a field is a blocked view of it.
   kernels::reference::contact_loop({x, y, z, vx, vy, vz, wx, wy, wz, radius}, {pi, pj},
                                    {&mo, &sx, &sy, &sz, &rx, &ry, &rz, &ox, &oy, &oz},
                                    {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &fn, &ov, &flags}, 0, 1,

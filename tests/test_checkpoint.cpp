@@ -119,16 +119,13 @@ void expect_same_state(const swell::SimulationState& a, const swell::SimulationS
   EXPECT_TRUE(same_bits(p.id, q.id));
   expect_same_list(a.pairs, b.pairs);
   expect_same_list(a.neighbors, b.neighbors);
-  for (auto m : {&swell::ContactTable::max_overlap, &swell::ContactTable::slide_x, &swell::ContactTable::slide_y,
-                 &swell::ContactTable::slide_z, &swell::ContactTable::roll_x, &swell::ContactTable::roll_y,
-                 &swell::ContactTable::roll_z, &swell::ContactTable::twist_x, &swell::ContactTable::twist_y,
-                 &swell::ContactTable::twist_z})
-    EXPECT_TRUE(same_bits(a.history.*m, b.history.*m));
-  for (auto m : {&swell::PairResults::fx, &swell::PairResults::fy, &swell::PairResults::fz, &swell::PairResults::tix,
-                 &swell::PairResults::tiy, &swell::PairResults::tiz, &swell::PairResults::tjx,
-                 &swell::PairResults::tjy, &swell::PairResults::tjz, &swell::PairResults::normal_force,
-                 &swell::PairResults::overlap})
-    EXPECT_TRUE(same_bits(a.results.*m, b.results.*m));
+  ASSERT_EQ(a.history.size(), b.history.size());
+  ASSERT_EQ(a.results.size(), b.results.size());
+  for (std::size_t f = 0; f < swell::kernels::kBlockFields; ++f) {
+    EXPECT_TRUE(same_bits(a.history.column(f), b.history.column(f))) << "history field " << f;
+    EXPECT_TRUE(same_bits(a.results.column(f), b.results.column(f))) << "result field " << f;
+  }
+  EXPECT_TRUE(same_bits(a.results.overlap, b.results.overlap));
   EXPECT_TRUE(same_bits(a.results.flags, b.results.flags));
   EXPECT_EQ(a.history_keys, b.history_keys);
   EXPECT_EQ(a.history_keyed_apart, b.history_keyed_apart);

@@ -883,6 +883,7 @@ TEST(ContactIdentities, ForceOnJIsMinusForceOnIThroughTheLoop) {
          rz[2] = {h.rolling_spring.z(), h.rolling_spring.z()};
   double ox[2] = {h.torsion_spring.x(), -h.torsion_spring.x()}, oy[2] = {h.torsion_spring.y(), -h.torsion_spring.y()},
          oz[2] = {h.torsion_spring.z(), -h.torsion_spring.z()};
+  // Pairs 0 and 1 are in slots 0 and 1 of every blocked field (kernels::blocked_slot: k < 8).
   const swell::kernels::HistoryView hv{mo, sx, sy, sz, rx, ry, rz, ox, oy, oz};
   double fx[2], fy[2], fz[2], tix[2], tiy[2], tiz[2], tjx[2], tjy[2], tjz[2], fn[2], ov[2];
   std::uint8_t flags[2];

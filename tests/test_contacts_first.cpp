@@ -206,12 +206,12 @@ TEST(ContactsFirst, StorageOrderChangesNoBitOfARun) {
   const SimulationState a = first.export_state(), b = keyed.export_state();
   EXPECT_EQ(a.pairs.keys, b.pairs.keys);
   EXPECT_EQ(a.pairs.first, b.pairs.first);
-  for (auto field : {&ContactTable::max_overlap, &ContactTable::slide_x, &ContactTable::roll_y, &ContactTable::twist_z})
-    EXPECT_TRUE(std::equal((a.history.*field).begin(), (a.history.*field).end(), (b.history.*field).begin(),
-                           (b.history.*field).end()));
-  for (auto field : {&PairResults::fx, &PairResults::tjz, &PairResults::overlap})
-    EXPECT_TRUE(std::equal((a.results.*field).begin(), (a.results.*field).end(), (b.results.*field).begin(),
-                           (b.results.*field).end()));
+  for (std::size_t f = 0; f < kernels::kBlockFields; ++f) {
+    EXPECT_EQ(a.history.column(f), b.history.column(f)) << "history field " << f;
+    EXPECT_EQ(a.results.column(f), b.results.column(f)) << "result field " << f;
+  }
+  EXPECT_TRUE(std::equal(a.results.overlap.begin(), a.results.overlap.end(), b.results.overlap.begin(),
+                         b.results.overlap.end()));
   EXPECT_TRUE(std::equal(a.results.flags.begin(), a.results.flags.end(), b.results.flags.begin(), b.results.flags.end()));
 }
 

@@ -10,6 +10,7 @@
 #include <numeric>
 #include <random>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -308,8 +309,9 @@ std::map<std::uint64_t, HistoryRow> history_by_key(const swell::Simulation& sim)
   const auto& h = sim.history();
   const auto& keys = sim.pairs().keys();
   for (std::size_t q = 0; q < keys.size(); ++q)
-    out[keys[q]] = {h.max_overlap[q], Vec3(h.slide_x[q], h.slide_y[q], h.slide_z[q]),
-                    Vec3(h.roll_x[q], h.roll_y[q], h.roll_z[q]), Vec3(h.twist_x[q], h.twist_y[q], h.twist_z[q])};
+    out[keys[q]] = {h.at(swell::kernels::kMaxOverlap, q), Vec3(h.at(swell::kernels::kSlideX, q), h.at(swell::kernels::kSlideY, q), h.at(swell::kernels::kSlideZ, q)),
+                    Vec3(h.at(swell::kernels::kRollX, q), h.at(swell::kernels::kRollY, q), h.at(swell::kernels::kRollZ, q)),
+                    Vec3(h.at(swell::kernels::kTwistX, q), h.at(swell::kernels::kTwistY, q), h.at(swell::kernels::kTwistZ, q))};
   return out;
 }
 
@@ -357,14 +359,14 @@ TEST_P(HistoryAcrossRebuild, SurvivesPairListRebuild) {
       ASSERT_EQ(got.slide, h.sliding_spring) << "pair " << q;
       ASSERT_EQ(got.roll, h.rolling_spring) << "pair " << q;
       ASSERT_EQ(got.twist, h.torsion_spring) << "pair " << q;
-      ASSERT_EQ(sim.pair_results().fx[q], r.force_i.x());
+      ASSERT_EQ(sim.pair_results().at(swell::kernels::kFx, q), r.force_i.x());
     } else {  // the batch kernel agrees with the reference to round-off (design.md)
       const double tol = 1e-12;
       ASSERT_NEAR(got.max_overlap, h.max_overlap, tol * h.max_overlap) << "pair " << q;
       ASSERT_NEAR((got.slide - h.sliding_spring).norm(), 0.0, tol * h.sliding_spring.norm()) << "pair " << q;
       ASSERT_NEAR((got.roll - h.rolling_spring).norm(), 0.0, tol * h.rolling_spring.norm()) << "pair " << q;
       ASSERT_NEAR((got.twist - h.torsion_spring).norm(), 0.0, tol * h.torsion_spring.norm()) << "pair " << q;
-      ASSERT_NEAR(sim.pair_results().fx[q], r.force_i.x(), tol * r.force_i.norm()) << "pair " << q;
+      ASSERT_NEAR(sim.pair_results().at(swell::kernels::kFx, q), r.force_i.x(), tol * r.force_i.norm()) << "pair " << q;
     }
     ASSERT_EQ(sim.pair_results().flags[q], r.flags);
   }
@@ -388,10 +390,10 @@ TEST(ContactHistory, MergeCarriesRowsOfCommonKeysOnly) {
   old.resize(4);
   const std::vector<std::uint64_t> old_keys = {pair_key(0, 1), pair_key(0, 5), pair_key(2, 3), pair_key(7, 9)};
   for (std::size_t q = 0; q < 4; ++q) {
-    old.max_overlap[q] = 1.0 + static_cast<double>(q);
-    old.slide_y[q] = 10.0 + static_cast<double>(q);
-    old.roll_z[q] = 20.0 + static_cast<double>(q);
-    old.twist_x[q] = 30.0 + static_cast<double>(q);
+    old.at(swell::kernels::kMaxOverlap, q) = 1.0 + static_cast<double>(q);
+    old.at(swell::kernels::kSlideY, q) = 10.0 + static_cast<double>(q);
+    old.at(swell::kernels::kRollZ, q) = 20.0 + static_cast<double>(q);
+    old.at(swell::kernels::kTwistX, q) = 30.0 + static_cast<double>(q);
   }
   const std::vector<std::uint64_t> new_keys = {pair_key(0, 2), pair_key(0, 5), pair_key(1, 2), pair_key(7, 9),
                                                pair_key(8, 9)};
@@ -401,12 +403,35 @@ TEST(ContactHistory, MergeCarriesRowsOfCommonKeysOnly) {
   ASSERT_EQ(merged.size(), 5u);
   const double expected_max[5] = {0.0, 2.0, 0.0, 4.0, 0.0};
   for (std::size_t q = 0; q < 5; ++q) {
-    EXPECT_EQ(merged.max_overlap[q], expected_max[q]) << q;
-    EXPECT_EQ(merged.slide_y[q], expected_max[q] == 0.0 ? 0.0 : expected_max[q] + 9.0) << q;
-    EXPECT_EQ(merged.roll_z[q], expected_max[q] == 0.0 ? 0.0 : expected_max[q] + 19.0) << q;
-    EXPECT_EQ(merged.twist_x[q], expected_max[q] == 0.0 ? 0.0 : expected_max[q] + 29.0) << q;
-    EXPECT_EQ(merged.slide_x[q], 0.0);
+    EXPECT_EQ(merged.at(swell::kernels::kMaxOverlap, q), expected_max[q]) << q;
+    EXPECT_EQ(merged.at(swell::kernels::kSlideY, q), expected_max[q] == 0.0 ? 0.0 : expected_max[q] + 9.0) << q;
+    EXPECT_EQ(merged.at(swell::kernels::kRollZ, q), expected_max[q] == 0.0 ? 0.0 : expected_max[q] + 19.0) << q;
+    EXPECT_EQ(merged.at(swell::kernels::kTwistX, q), expected_max[q] == 0.0 ? 0.0 : expected_max[q] + 29.0) << q;
+    EXPECT_EQ(merged.at(swell::kernels::kSlideX, q), 0.0);
   }
+}
+
+TEST(ContactHistory, BlockedRowsKeepTheirFieldsApartAndZeroTheRowsTheyGain) {
+  // The fields are blocked (kernels/arrays.hpp): each row's field reads and writes alone, and
+  // a table shrunk and grown again gets zero rows, also where they share the old last block.
+  swell::ContactTable t;
+  t.resize(13);
+  for (std::size_t f = 0; f < swell::kernels::kBlockFields; ++f) {
+    std::vector<double> values(13);
+    for (std::size_t q = 0; q < 13; ++q) values[q] = 100.0 * static_cast<double>(f) + static_cast<double>(q);
+    t.set_column(f, values);
+  }
+  for (std::size_t f = 0; f < swell::kernels::kBlockFields; ++f)
+    for (std::size_t q = 0; q < 13; ++q) ASSERT_EQ(t.at(f, q), 100.0 * static_cast<double>(f) + static_cast<double>(q));
+  t.resize(10);
+  t.resize(16);
+  for (std::size_t f = 0; f < swell::kernels::kBlockFields; ++f) {
+    const std::vector<double> column = t.column(f);
+    ASSERT_EQ(column.size(), 16u);
+    for (std::size_t q = 0; q < 16; ++q)
+      EXPECT_EQ(column[q], q < 10 ? 100.0 * static_cast<double>(f) + static_cast<double>(q) : 0.0) << f << " " << q;
+  }
+  EXPECT_THROW(t.set_column(0, std::vector<double>(15)), std::invalid_argument);
 }
 
 TEST(ContactHistory, MergeFindsRowsStoredOutOfKeyOrder) {
@@ -419,7 +444,7 @@ TEST(ContactHistory, MergeFindsRowsStoredOutOfKeyOrder) {
   std::vector<std::uint64_t> old_keys(4);
   for (std::size_t r = 0; r < 4; ++r) {
     old_keys[r] = sorted_old[static_cast<std::size_t>(old_store[r])];
-    old.slide_y[r] = 10.0 + static_cast<double>(old_store[r]);  // 10 + the key's sorted index
+    old.at(swell::kernels::kSlideY, r) = 10.0 + static_cast<double>(old_store[r]);  // 10 + the key's sorted index
   }
   const std::vector<std::uint64_t> sorted_new = {pair_key(0, 2), pair_key(0, 5), pair_key(1, 2), pair_key(7, 9),
                                                  pair_key(8, 9)};
@@ -430,7 +455,7 @@ TEST(ContactHistory, MergeFindsRowsStoredOutOfKeyOrder) {
   merged.merge_from(old, {old_keys, old_by_key}, {new_keys, new_by_key});
   // Common keys: (0, 5), old sorted index 1, stored in new row 1; (7, 9), old index 3, new row 2.
   const double expected[5] = {0.0, 11.0, 13.0, 0.0, 0.0};
-  for (std::size_t r = 0; r < 5; ++r) EXPECT_EQ(merged.slide_y[r], expected[r]) << "row " << r;
+  for (std::size_t r = 0; r < 5; ++r) EXPECT_EQ(merged.at(swell::kernels::kSlideY, r), expected[r]) << "row " << r;
 }
 
 std::vector<std::int32_t> random_permutation(std::size_t n, std::uint64_t seed) {
@@ -606,8 +631,8 @@ TEST(PeriodicBoundary, SimulationListsAndComputesAPairAcrossTheBoundary) {
   ref::History h;
   const ref::Result r = ref::contact(ref::Body{Vec3::Zero(), Vec3::Zero(), a}, ref::Body{Vec3::Zero(), Vec3::Zero(), a},
                                      Vec3(2 * a - delta, 0, 0), h, sim.config().contact, 0.0);
-  EXPECT_NEAR(sim.pair_results().fx[q], r.force_i.x(), 1e-9 * r.force_i.norm());
-  EXPECT_GT(sim.pair_results().fx[q], 0.0) << "particle 0 is pushed towards +x, away from its neighbour across -x";
+  EXPECT_NEAR(sim.pair_results().at(swell::kernels::kFx, q), r.force_i.x(), 1e-9 * r.force_i.norm());
+  EXPECT_GT(sim.pair_results().at(swell::kernels::kFx, q), 0.0) << "particle 0 is pushed towards +x, away from its neighbour across -x";
   // The engine's pass: +F on particle 0, -F on particle 2.
   EXPECT_NEAR(p.fx[0] + p.fx[2], 0.0, 1e-12 * r.force_i.norm());
 }
@@ -634,16 +659,16 @@ void expect_reset_after_a_step(swell::Simulation& sim, std::uint64_t key) {
   const std::size_t q = sim.pairs().find(key);
   ASSERT_TRUE(q < keys.size() && keys[q] == key);
   ASSERT_LT(sim.pair_results().overlap[q], 0.0);
-  EXPECT_EQ(sim.history().slide_x[q], 0.0) << "N8: the history of a pair apart is reset";
-  EXPECT_EQ(sim.history().max_overlap[q], 0.0);
+  EXPECT_EQ(sim.history().at(swell::kernels::kSlideX, q), 0.0) << "N8: the history of a pair apart is reset";
+  EXPECT_EQ(sim.history().at(swell::kernels::kMaxOverlap, q), 0.0);
 }
 
 TEST(ApartZeroed, HistoryWrittenThroughMutableHistoryIsResetWhileThePairIsApart) {
   swell::Simulation sim(small_config({"neighbor.skin=1", "growth.rate=2"}), swell::KernelKind::Simd);
   const std::size_t q = step_until_marked_batch(sim);
   const std::uint64_t key = sim.pairs().keys()[q + 3];
-  sim.mutable_history().slide_x[q + 3] = 1e-7;
-  sim.mutable_history().max_overlap[q + 3] = 1e-6;
+  sim.mutable_history().at(swell::kernels::kSlideX, q + 3) = 1e-7;
+  sim.mutable_history().at(swell::kernels::kMaxOverlap, q + 3) = 1e-6;
   expect_reset_after_a_step(sim, key);
 }
 
@@ -652,8 +677,8 @@ TEST(ApartZeroed, HistoryEditedInAnExportedStateIsResetWhileThePairIsApart) {
   const std::size_t q = step_until_marked_batch(sim);
   swell::SimulationState state = sim.export_state();
   const std::uint64_t key = state.pairs.keys[q + 5];
-  state.history.slide_x[q + 5] = 1e-7;
-  state.history.max_overlap[q + 5] = 1e-6;
+  state.history.at(swell::kernels::kSlideX, q + 5) = 1e-7;
+  state.history.at(swell::kernels::kMaxOverlap, q + 5) = 1e-6;
   swell::Simulation restored = swell::Simulation::from_state(sim.config(), swell::KernelKind::Simd, std::move(state));
   expect_reset_after_a_step(restored, key);
 }

@@ -204,10 +204,8 @@ TEST(StateFile, FinalStateLoadsBackWithItsContactHistory) {
     const auto& keys = loaded.pairs().keys();
     const std::size_t r = loaded.pairs().find(original.pairs().keys()[q]);
     ASSERT_TRUE(r < keys.size() && keys[r] == original.pairs().keys()[q]);
-    EXPECT_EQ(loaded.history().max_overlap[r], original.history().max_overlap[q]);
-    EXPECT_EQ(loaded.history().slide_x[r], original.history().slide_x[q]);
-    EXPECT_EQ(loaded.history().roll_y[r], original.history().roll_y[q]);
-    EXPECT_EQ(loaded.history().twist_z[r], original.history().twist_z[q]);
+    for (std::size_t f = 0; f < kernels::kBlockFields; ++f)
+      EXPECT_EQ(loaded.history().at(f, r), original.history().at(f, q)) << "history field " << f;
   }
   EXPECT_GT(touching, 0u);
   EXPECT_EQ(loaded.sample().contacts, static_cast<std::int64_t>(touching));

@@ -73,9 +73,8 @@ TEST(ParticleRows, GrowthRunIsBitwiseTheSameInRowsAndInArrays) {
   expect_same_sample(rows.sample(), arrays.sample());
   const swell::SimulationState a = rows.export_state(), b = arrays.export_state();
   EXPECT_EQ(a.pairs.keys, b.pairs.keys);
-  for (auto field : {&swell::ContactTable::max_overlap, &swell::ContactTable::slide_x, &swell::ContactTable::roll_y,
-                     &swell::ContactTable::twist_z})
-    EXPECT_EQ(a.history.*field, b.history.*field);
+  for (std::size_t f = 0; f < swell::kernels::kBlockFields; ++f)
+    EXPECT_EQ(a.history.column(f), b.history.column(f)) << "history field " << f;
 }
 
 TEST(ParticleRows, SingleStepsGiveTheStepsOfAdvance) {
@@ -226,13 +225,14 @@ TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
         alignas(64) static double a[8 * 64], b[8 * 64];
         const std::vector<double> start = fresh_rows();
         std::memcpy(a, start.data(), 8 * n * sizeof(double)), std::memcpy(b, start.data(), 8 * n * sizeof(double));
-        swell::particle_rows::rows_ordered_sum(pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(),
-                                               t[3].data(), t[4].data(), t[5].data(), t[6].data(), t[7].data(),
-                                               t[8].data(), merged, list.size(), a);
-        swell::particle_rows::rows_ordered_sum_stored(
-            pi.data(), pj.data(), t[0].data(), t[1].data(), t[2].data(), t[3].data(), t[4].data(), t[5].data(),
-            t[6].data(), t[7].data(), t[8].data(), flags.data(), swell::kernels::kTouching, begin, front_end,
-            list.data() + in_front, list.size() - in_front, rank.data(), b);
+        // The nine terms blocked, as the engine keeps its pair results (kernels/arrays.hpp).
+        swell::aligned_vector<double> blocks(swell::kernels::blocked_size(m), 0.0);
+        for (std::size_t q = 0; q < m; ++q)
+          for (std::size_t d = 0; d < 9; ++d) blocks[swell::kernels::blocked_slot(q) + swell::kernels::kPairBlock * d] = t[d][q];
+        swell::particle_rows::rows_ordered_sum(pi.data(), pj.data(), blocks.data(), merged, list.size(), a);
+        swell::particle_rows::rows_ordered_sum_stored(pi.data(), pj.data(), blocks.data(), flags.data(),
+                                                      swell::kernels::kTouching, begin, front_end,
+                                                      list.data() + in_front, list.size() - in_front, rank.data(), b);
         // The arrays' two passes (Simulation's add_second_particle_sums, add_first_particle_sums),
         // written out plainly over the touching pairs in key order.
         std::vector<std::int32_t> by_key;

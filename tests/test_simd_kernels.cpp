@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -34,15 +35,38 @@ struct Arrays {
     return {x.data(), y.data(), z.data(), vx.data(), vy.data(), vz.data(), wx.data(), wy.data(), wz.data(), r.data()};
   }
   PairView pairs() const { return {i.data(), j.data()}; }
-  HistoryView history() {
-    return {h[0].data(), h[1].data(), h[2].data(), h[3].data(), h[4].data(),
-            h[5].data(), h[6].data(), h[7].data(), h[8].data(), h[9].data()};
-  }
-  PairResultView results() {
-    return {out[0].data(), out[1].data(), out[2].data(), out[3].data(),  out[4].data(), out[5].data(),
-            out[6].data(), out[7].data(), out[8].data(), out[9].data(), out[10].data(), flags.data()};
-  }
 };
+
+// `loop` on blocked copies of a's history and results (the layout the loops read and write,
+// kernels/arrays.hpp), copied back into a's columns after it.
+template <class Loop>
+void on_blocks(Arrays& a, Loop loop) {
+  const std::size_t m = a.flags.size();
+  std::vector<double, xsimd::aligned_allocator<double, 64>> history(blocked_size(m)), results(blocked_size(m));
+  for (std::size_t k = 0; k < m; ++k)
+    for (std::size_t f = 0; f < kBlockFields; ++f)
+      history[blocked_slot(k) + kPairBlock * f] = a.h[f][k], results[blocked_slot(k) + kPairBlock * f] = a.out[f][k];
+  loop(blocked_history(history.data()), blocked_results(results.data(), a.out[10].data(), a.flags.data()));
+  for (std::size_t k = 0; k < m; ++k)
+    for (std::size_t f = 0; f < kBlockFields; ++f)
+      a.h[f][k] = history[blocked_slot(k) + kPairBlock * f], a.out[f][k] = results[blocked_slot(k) + kPairBlock * f];
+}
+void reference_loop(Arrays& a, std::size_t begin, std::size_t end, const ContactParams& p, double dt) {
+  on_blocks(a, [&](const HistoryView& h, const PairResultView& r) {
+    reference::contact_loop(a.particles(), a.pairs(), h, r, begin, end, 1.0, p, dt);
+  });
+}
+void simd_loop(SimdArch arch, Arrays& a, const ParticleView& particles, std::size_t begin, std::size_t end,
+               const ContactParams& p, double dt) {
+  on_blocks(a, [&](const HistoryView& h, const PairResultView& r) {
+    contact_loop_simd(arch, particles, a.pairs(), h, r, begin, end, 1.0, p, dt);
+  });
+}
+void stress(Arrays& a, std::size_t m, double* sum9) {
+  on_blocks(a, [&](const HistoryView&, const PairResultView& r) {
+    reference::stress_sum(a.particles(), a.pairs(), r, 0, m, 1.0, sum9);
+  });
+}
 
 // Pairs of their own two particles each, in a box of side 1 (some across the boundary),
 // with overlaps, histories and velocities drawn so that every branch of the law occurs.
@@ -138,8 +162,8 @@ void expect_same(Arrays& ref, Arrays& simd, std::size_t m) {
   }
   // Per-contact stress contributions r_ij (x) F_ij, summed.
   double s_ref[9] = {}, s_simd[9] = {};
-  reference::stress_sum(ref.particles(), ref.pairs(), ref.results(), 0, m, 1.0, s_ref);
-  reference::stress_sum(simd.particles(), simd.pairs(), simd.results(), 0, m, 1.0, s_simd);
+  stress(ref, m, s_ref);
+  stress(simd, m, s_simd);
   double scale = 0;
   for (double v : s_ref) scale = std::max(scale, std::abs(v));
   for (int c = 0; c < 9; ++c) EXPECT_LE(std::abs(s_ref[c] - s_simd[c]), 1e-12 * scale);
@@ -178,8 +202,8 @@ void compare_arch(SimdArch arch, const ContactParams& p, std::size_t m) {
   EXPECT_GT(series, static_cast<int>(m) / 20);
   EXPECT_GT(exact, static_cast<int>(m) / 20);
   const double dt = 4.5e-6;
-  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, m, 1.0, p, dt);
-  contact_loop_simd(arch, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, m, 1.0, p, dt);
+  reference_loop(ref, 0, m, p, dt);
+  simd_loop(arch, simd, simd.particles(), 0, m, p, dt);
   // Every branch was reached.
   int touching = 0, apart = 0, sliding = 0, sticking = 0, rolling = 0, torsion = 0, adhesive = 0;
   for (std::size_t k = 0; k < m; ++k) {
@@ -222,8 +246,8 @@ TEST(SimdKernel, MatchesReferenceWithOptionsAndLinearSpring) {
   Arrays ref = random_contacts(99, p, 7);  // geometry drawn with the hysteretic delta*
   p.normal.k1 = p.normal.k2_hat;            // then evaluated with the N1 linear branch
   Arrays simd = ref;
-  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, 99, 1.0, p, 1e-6);
-  contact_loop_simd(SimdArch::Best, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, 99, 1.0, p, 1e-6);
+  reference_loop(ref, 0, 99, p, 1e-6);
+  simd_loop(SimdArch::Best, simd, simd.particles(), 0, 99, p, 1e-6);
   expect_same(ref, simd, 99);
 }
 
@@ -289,13 +313,12 @@ TEST(SimdKernel, SparseBatchesAreDeferredAndGiveEachPairItsOwnBits) {
   for (std::size_t k = 0; k < m; ++k)
     if (k % 5 != 0) base.x[2 * k] += 0.1;  // apart, with the old history left in place
   Arrays ref = base;
-  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, m, 1.0, p, 1e-6);
+  reference_loop(ref, 0, m, p, 1e-6);
   for (std::size_t k = 0; k < m; ++k) touching += (ref.flags[k] & kTouching) ? 1 : 0;
   ASSERT_GT(touching, 30u);
   Arrays alone = base;
   for (std::size_t k = 0; k < m; ++k)
-    contact_loop_simd(SimdArch::Best, alone.particles(), alone.pairs(), alone.history(), alone.results(), k, k + 1, 1.0,
-                      p, 1e-6);
+    simd_loop(SimdArch::Best, alone, alone.particles(), k, k + 1, p, 1e-6);
   for (bool packed : {false, true}) {
     Arrays simd = base;
     std::vector<double, xsimd::aligned_allocator<double, 64>> buffer(kPackedStride * simd.x.size());
@@ -304,7 +327,7 @@ TEST(SimdKernel, SparseBatchesAreDeferredAndGiveEachPairItsOwnBits) {
       pack_particles(view, simd.x.size(), buffer.data());
       view.packed = buffer.data();
     }
-    contact_loop_simd(SimdArch::Best, view, simd.pairs(), simd.history(), simd.results(), 0, m, 1.0, p, 1e-6);
+    simd_loop(SimdArch::Best, simd, view, 0, m, p, 1e-6);
     expect_same(ref, simd, m);
     for (std::size_t k = 0; k < m; ++k) {
       ASSERT_EQ(simd.flags[k], alone.flags[k]) << "pair " << k;
@@ -347,8 +370,8 @@ TEST(SimdKernel, BatchesOfApartPairsAreResetLikeTheReference) {
   for (std::size_t k = 0; k < 61; ++k)
     if (apart(k)) ref.x[2 * k] += 0.1;
   Arrays simd = ref;
-  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, 61, 1.0, p, 1e-6);
-  contact_loop_simd(SimdArch::Best, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, 61, 1.0, p, 1e-6);
+  reference_loop(ref, 0, 61, p, 1e-6);
+  simd_loop(SimdArch::Best, simd, simd.particles(), 0, 61, p, 1e-6);
   for (std::size_t k = 0; k < 61; ++k) {
     if (!apart(k)) continue;
     EXPECT_EQ(simd.flags[k], kApartZeroed);
@@ -360,9 +383,48 @@ TEST(SimdKernel, BatchesOfApartPairsAreResetLikeTheReference) {
   for (Arrays* a : {&ref, &simd})
     for (std::size_t k = 0; k < 61; ++k)
       if (apart(k)) a->x[2 * k] += 0.05;
-  reference::contact_loop(ref.particles(), ref.pairs(), ref.history(), ref.results(), 0, 61, 1.0, p, 1e-6);
-  contact_loop_simd(SimdArch::Best, simd.particles(), simd.pairs(), simd.history(), simd.results(), 0, 61, 1.0, p, 1e-6);
+  reference_loop(ref, 0, 61, p, 1e-6);
+  simd_loop(SimdArch::Best, simd, simd.particles(), 0, 61, p, 1e-6);
   expect_same(ref, simd, 61);
+}
+
+TEST(SimdKernel, ACallThatStartsInsideABlockMatchesTheReference) {
+  // The history and results are blocked by eight pairs (kernels/arrays.hpp), so a batch must
+  // start at a multiple of its width: pairs [5, 203) take their first three alone, the rest in
+  // batches. Pairs before 5 are left as they were.
+  const ContactParams p = paper_params();
+  Arrays ref = random_contacts(203, p, 13);
+  Arrays simd = ref;
+  const Arrays before = ref;
+  reference_loop(ref, 5, 203, p, 1e-6);
+  simd_loop(SimdArch::Best, simd, simd.particles(), 5, 203, p, 1e-6);
+  expect_same(ref, simd, 203);
+  for (std::size_t k = 0; k < 5; ++k) {
+    for (std::size_t f = 0; f < 10; ++f) EXPECT_EQ(simd.h[f][k], before.h[f][k]) << "history " << f << " pair " << k;
+    EXPECT_EQ(simd.flags[k], before.flags[k]) << "pair " << k;
+  }
+}
+
+TEST(SimdKernel, RefusesHistoryAndResultsThatAreNotBlocked) {
+  // Ten separate arrays: the loop reads a batch's fields from one base, so it must refuse them.
+  const ContactParams p = paper_params();
+  Arrays a = random_contacts(16, p, 3);
+  HistoryView h{a.h[0].data(), a.h[1].data(), a.h[2].data(), a.h[3].data(), a.h[4].data(),
+                a.h[5].data(), a.h[6].data(), a.h[7].data(), a.h[8].data(), a.h[9].data()};
+  PairResultView r{a.out[0].data(), a.out[1].data(), a.out[2].data(), a.out[3].data(),  a.out[4].data(), a.out[5].data(),
+                   a.out[6].data(), a.out[7].data(), a.out[8].data(), a.out[9].data(), a.out[10].data(), a.flags.data()};
+  EXPECT_FALSE(is_blocked(h));
+  EXPECT_FALSE(is_blocked(r));
+  EXPECT_THROW(contact_loop_simd(SimdArch::Best, a.particles(), a.pairs(), h, r, 0, 16, 1.0, p, 1e-6),
+               std::invalid_argument);
+  std::vector<double, xsimd::aligned_allocator<double, 64>> history(blocked_size(16)), results(blocked_size(16));
+  EXPECT_TRUE(is_blocked(blocked_history(history.data())));
+  EXPECT_THROW(contact_loop_simd(SimdArch::Best, a.particles(), a.pairs(), blocked_history(history.data()), r, 0, 16,
+                                 1.0, p, 1e-6),
+               std::invalid_argument);
+  EXPECT_NO_THROW(contact_loop_simd(SimdArch::Best, a.particles(), a.pairs(), blocked_history(history.data()),
+                                    blocked_results(results.data(), a.out[10].data(), a.flags.data()), 0, 16, 1.0, p,
+                                    1e-6));
 }
 
 namespace {

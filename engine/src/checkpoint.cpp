@@ -63,19 +63,21 @@ auto particle_arrays(P& p) {
       {"fy", &p.fy},       {"fz", &p.fz},       {"tx", &p.tx},        {"ty", &p.ty},       {"tz", &p.tz},
       {"radius", &p.radius}, {"mass", &p.mass}, {"inv_mass", &p.inv_mass}, {"inv_inertia", &p.inv_inertia}};
 }
-template <class H>
-auto history_arrays(H& h) {
-  return std::vector<std::pair<const char*, decltype(&h.max_overlap)>>{
-      {"max_overlap", &h.max_overlap}, {"slide_x", &h.slide_x}, {"slide_y", &h.slide_y}, {"slide_z", &h.slide_z},
-      {"roll_x", &h.roll_x},           {"roll_y", &h.roll_y},   {"roll_z", &h.roll_z},   {"twist_x", &h.twist_x},
-      {"twist_y", &h.twist_y},         {"twist_z", &h.twist_z}};
+// The blocked fields of the history and of the pair results, in file order.
+const std::vector<std::pair<const char*, ContactTable::Field>>& history_fields() {
+  static const std::vector<std::pair<const char*, ContactTable::Field>> fields{
+      {"max_overlap", kernels::kMaxOverlap}, {"slide_x", kernels::kSlideX}, {"slide_y", kernels::kSlideY},
+      {"slide_z", kernels::kSlideZ},         {"roll_x", kernels::kRollX},   {"roll_y", kernels::kRollY},
+      {"roll_z", kernels::kRollZ},           {"twist_x", kernels::kTwistX}, {"twist_y", kernels::kTwistY},
+      {"twist_z", kernels::kTwistZ}};
+  return fields;
 }
-template <class R>
-auto result_arrays(R& r) {
-  return std::vector<std::pair<const char*, decltype(&r.fx)>>{
-      {"fx", &r.fx},   {"fy", &r.fy},   {"fz", &r.fz},   {"tix", &r.tix}, {"tiy", &r.tiy},
-      {"tiz", &r.tiz}, {"tjx", &r.tjx}, {"tjy", &r.tjy}, {"tjz", &r.tjz}, {"normal_force", &r.normal_force},
-      {"overlap", &r.overlap}};
+const std::vector<std::pair<const char*, PairResults::Field>>& result_fields() {
+  static const std::vector<std::pair<const char*, PairResults::Field>> fields{
+      {"fx", kernels::kFx},   {"fy", kernels::kFy},   {"fz", kernels::kFz},   {"tix", kernels::kTix},
+      {"tiy", kernels::kTiy}, {"tiz", kernels::kTiz}, {"tjx", kernels::kTjx}, {"tjy", kernels::kTjy},
+      {"tjz", kernels::kTjz}, {"normal_force", kernels::kNormalForce}};
+  return fields;
 }
 
 void fsync_path(const std::string& path, int flags) {
@@ -145,11 +147,12 @@ void write_contents(const std::string& path, const SimulationState& s, const Con
     h5::Handle g = h5::create_group(f, "history");
     h5::write_attribute(g.get(), "keyed_apart", std::int64_t{s.history_keyed_apart ? 1 : 0});
     h5::write_checksummed(g.get(), "key", integers(s.history_keys));
-    for (const auto& [name, array] : history_arrays(s.history)) h5::write_checksummed(g.get(), name, doubles(*array));
+    for (const auto& [name, field] : history_fields()) h5::write_checksummed(g.get(), name, s.history.column(field));
   }
   {
     h5::Handle g = h5::create_group(f, "pair_results");
-    for (const auto& [name, array] : result_arrays(s.results)) h5::write_checksummed(g.get(), name, doubles(*array));
+    for (const auto& [name, field] : result_fields()) h5::write_checksummed(g.get(), name, s.results.column(field));
+    h5::write_checksummed(g.get(), "overlap", doubles(s.results.overlap));
     h5::write_checksummed(g.get(), "flags", integers(s.results.flags));
   }
   {
@@ -375,14 +378,17 @@ Checkpoint Reader::read() const {
               fmt::format("/history/key is not strictly increasing at {}", q));
     s.history_keys.assign(keys.begin(), keys.end());
     const std::int64_t rows = s.history_keyed_apart ? static_cast<std::int64_t>(keys.size()) : m;
-    for (const auto& [name, array] : history_arrays(s.history)) reals_into(*array, h, "history", name, rows);
+    s.history.resize(static_cast<std::size_t>(rows));
+    for (const auto& [name, field] : history_fields()) s.history.set_column(field, reals(h, "history", name, rows));
     for (std::size_t q = 0; q < s.history.size(); ++q)
-      require(s.history.max_overlap[q] >= 0.0, fmt::format("/history/max_overlap[{}] is negative", q));
+      require(s.history.at(kernels::kMaxOverlap, q) >= 0.0, fmt::format("/history/max_overlap[{}] is negative", q));
   }
   {
     h5::Handle g = group(f, "pair_results");
     const hid_t h = g.get();
-    for (const auto& [name, array] : result_arrays(s.results)) reals_into(*array, h, "pair_results", name, m);
+    s.results.resize(static_cast<std::size_t>(m));
+    for (const auto& [name, field] : result_fields()) s.results.set_column(field, reals(h, "pair_results", name, m));
+    reals_into(s.results.overlap, h, "pair_results", "overlap", m);
     const auto flags = ints(h, "pair_results", "flags", m);
     for (std::size_t q = 0; q < flags.size(); ++q)
       require(flags[q] >= 0 && flags[q] <= 255, fmt::format("/pair_results/flags[{}] = {} is not a flag byte", q, flags[q]));

@@ -1,29 +1,56 @@
 #include "swell/engine/contact_table.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+
 #include "swell/kernels/params.hpp"
 
 namespace swell {
 
-void ContactTable::resize(std::size_t n) {
-  for (auto* a : {&max_overlap, &slide_x, &slide_y, &slide_z, &roll_x, &roll_y, &roll_z, &twist_x, &twist_y,
-                  &twist_z})
-    a->resize(n, 0.0);
+using kernels::blocked_size;
+using kernels::blocked_slot;
+using kernels::kBlockFields;
+using kernels::kPairBlock;
+
+std::vector<double> BlockedRows::column(std::size_t field) const {
+  std::vector<double> values(rows_);
+  for (std::size_t q = 0; q < rows_; ++q) values[q] = at(field, q);
+  return values;
 }
 
-kernels::HistoryView ContactTable::view() {
-  return {max_overlap.data(), slide_x.data(), slide_y.data(), slide_z.data(), roll_x.data(),
-          roll_y.data(),      roll_z.data(),  twist_x.data(), twist_y.data(), twist_z.data()};
+void BlockedRows::set_column(std::size_t field, const std::vector<double>& values) {
+  if (values.size() != rows_) throw std::invalid_argument("BlockedRows::set_column: the values are not one per row");
+  for (std::size_t q = 0; q < rows_; ++q) at(field, q) = values[q];
 }
 
-namespace {
-
-// Column `to` for the new rows: the old row's value where `from` names one, zero elsewhere.
-void carry_column(double* __restrict to, const double* __restrict old, const std::int32_t* __restrict from,
-                  std::size_t n) {
-  for (std::size_t b = 0; b < n; ++b) to[b] = from[b] >= 0 ? old[from[b]] : 0.0;
+void BlockedRows::resize_rows_uninitialized(std::size_t n) {
+  blocks_.resize(blocked_size(n));
+  rows_ = n;
 }
 
-}  // namespace
+void BlockedRows::resize_rows(std::size_t n) {
+  const std::size_t old = rows_;
+  resize_rows_uninitialized(n);
+  // The rows past the old size may lie in the old last block, which holds what it held.
+  for (std::size_t q = old; q < n; ++q)
+    for (std::size_t f = 0; f < kBlockFields; ++f) at(f, q) = 0.0;
+}
+
+void BlockedRows::carry_rows_from(const BlockedRows& old, const std::vector<std::int32_t>& from) {
+  const std::size_t n = from.size();
+  resize_rows_uninitialized(n);
+  double* __restrict to = blocks_.data();
+  const double* __restrict source = old.blocks_.data();
+  for (std::size_t b = 0; b < n; ++b) {
+    double* row = to + blocked_slot(b);
+    if (from[b] >= 0) {
+      const double* was = source + blocked_slot(static_cast<std::size_t>(from[b]));
+      for (std::size_t f = 0; f < kBlockFields; ++f) row[kPairBlock * f] = was[kPairBlock * f];
+    } else {
+      for (std::size_t f = 0; f < kBlockFields; ++f) row[kPairBlock * f] = 0.0;
+    }
+  }
+}
 
 void ContactTable::merge_from(const ContactTable& old, const KeyedRows& old_rows, const KeyedRows& new_rows) {
   std::vector<std::int32_t> from;
@@ -31,26 +58,11 @@ void ContactTable::merge_from(const ContactTable& old, const KeyedRows& old_rows
   carry_from(old, from);
 }
 
-void ContactTable::carry_from(const ContactTable& old, const std::vector<std::int32_t>& from) {
-  const std::size_t n = from.size();
-  const aligned_vector<double>* source[] = {&old.max_overlap, &old.slide_x, &old.slide_y, &old.slide_z, &old.roll_x,
-                                            &old.roll_y,      &old.roll_z,  &old.twist_x, &old.twist_y, &old.twist_z};
-  aligned_vector<double>* target[] = {&max_overlap, &slide_x, &slide_y, &slide_z, &roll_x,
-                                      &roll_y,      &roll_z,  &twist_x, &twist_y, &twist_z};
-  for (int c = 0; c < 10; ++c) {
-    target[c]->resize(n);
-    carry_column(target[c]->data(), source[c]->data(), from.data(), n);
-  }
-}
-
 void PairResults::resize(std::size_t n) {
-  for (auto* a : {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &normal_force, &overlap}) a->assign(n, 0.0);
+  resize_rows_uninitialized(0);
+  resize_rows(n);
+  overlap.assign(n, 0.0);
   flags.assign(n, 0);
-}
-
-kernels::PairResultView PairResults::view() {
-  return {fx.data(), fy.data(), fz.data(), tix.data(), tiy.data(), tiz.data(), tjx.data(),
-          tjy.data(), tjz.data(), normal_force.data(), overlap.data(), flags.data()};
 }
 
 void PairResults::merge_from(const PairResults& old, const KeyedRows& old_rows, const KeyedRows& new_rows) {
@@ -61,20 +73,21 @@ void PairResults::merge_from(const PairResults& old, const KeyedRows& old_rows, 
 
 void PairResults::carry_from(const PairResults& old, const std::vector<std::int32_t>& from) {
   const std::size_t n = from.size();
-  const aligned_vector<double>* source[] = {&old.fx,  &old.fy,  &old.fz,  &old.tix,          &old.tiy,    &old.tiz,
-                                            &old.tjx, &old.tjy, &old.tjz, &old.normal_force, &old.overlap};
-  aligned_vector<double>* target[] = {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &normal_force, &overlap};
-  for (int c = 0; c < 11; ++c) {
-    target[c]->resize(n);
-    carry_column(target[c]->data(), source[c]->data(), from.data(), n);
-  }
+  carry_rows_from(old, from);
+  overlap.resize(n);
   flags.resize(n);
-  for (std::size_t b = 0; b < n; ++b) flags[b] = from[b] >= 0 ? old.flags[static_cast<std::size_t>(from[b])] : 0;
+  for (std::size_t b = 0; b < n; ++b) {
+    const bool carried = from[b] >= 0;
+    const auto q = static_cast<std::size_t>(carried ? from[b] : 0);
+    overlap[b] = carried ? old.overlap[q] : 0.0;
+    flags[b] = carried ? old.flags[q] : 0;
+  }
 }
 
 void PairResults::carry_flags_from(const PairResults& old, const std::vector<std::int32_t>& from) {
   const std::size_t n = from.size();
-  for (auto* a : {&fx, &fy, &fz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &normal_force, &overlap}) a->resize(n);
+  resize_rows_uninitialized(n);
+  overlap.resize(n);
   flags.resize(n);
   constexpr auto keep = static_cast<std::uint8_t>(~kernels::kApartZeroed);
   for (std::size_t b = 0; b < n; ++b)

@@ -15,6 +15,7 @@
 #endif
 
 #include "swell/engine/particles.hpp"
+#include "swell/kernels/arrays.hpp"
 
 namespace swell::particle_rows {
 
@@ -250,22 +251,26 @@ struct RowTerms {
 };
 
 // Pair k's terms of the ordered sum: those of its first particle [f ti] and of its second
-// [-f tj] (a row r gets r + (-f) for r - f, the same bits), from the result columns.
+// [-f tj] (a row r gets r + (-f) for r - f, the same bits), from the blocked result fields
+// (kernels/arrays.hpp; fx fy fz tix tiy tiz tjx tjy tjz are fields 0-8 from `blocks`).
 struct PairTermColumns {
-  const double *__restrict fx, *__restrict fy, *__restrict fz;
-  const double *__restrict tix, *__restrict tiy, *__restrict tiz;
-  const double *__restrict tjx, *__restrict tjy, *__restrict tjz;
+  const double* __restrict blocks;
+  // Field f of the pairs from k (k a multiple of 8 for eight consecutive pairs).
+  [[gnu::always_inline]] const double* field(std::size_t f, std::size_t k) const {
+    return blocks + kernels::blocked_slot(k) + kernels::kPairBlock * f;
+  }
 };
 struct PairTermRows {
   RowTerms first, second;
 };
 [[gnu::always_inline]] inline PairTermRows pair_terms(const PairTermColumns& c, std::size_t k) {
   auto pair = [](const double* a, const double* b) { return _mm_loadh_pd(_mm_load_sd(a), b); };
+  const double* const b = c.field(0, k);
+  auto f = [b](std::size_t n) { return b + kernels::kPairBlock * n; };
   const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
-  const __m256d force =
-      _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(c.fx + k, c.fy + k)), pair(c.fz + k, c.tix + k), 1);
-  const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(c.tjx + k), 0x8);
-  return {RowTerms(force, pair(c.tiy + k, c.tiz + k)), RowTerms(to_j, pair(c.tjy + k, c.tjz + k))};
+  const __m256d force = _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(f(0), f(1))), pair(f(2), f(3)), 1);
+  const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(f(6)), 0x8);
+  return {RowTerms(force, pair(f(4), f(5))), RowTerms(to_j, pair(f(7), f(8)))};
 }
 
 // The ordered sum over pairs in key order, pair by pair or eight at a time (for
@@ -292,19 +297,20 @@ class OrderedSum {
     run_ += terms.first;
   }
 #if defined(__AVX512F__)
-  // Pairs k..k+7, all in contact. Their nine columns are loaded as vectors and transposed into
+  // Pairs k..k+7 (k a multiple of 8: one block), all in contact. Their nine fields are loaded as
+  // vectors and transposed into
   // one row per pair, [fx fy fz tix tiy tiz tjx tjy], with 24 shuffles, in place of nine scalar
   // loads and their inserts a pair. A row is i's terms in lanes 0-5 (added under a mask, so that
   // the run's lanes 6 and 7 stay zero); one permute with the tjz column and a sign flip make j's,
   // [-fx -fy -fz tjx tjy tjz 0 0]. Lane for lane these are pair_terms' rows: the same bits.
   [[gnu::always_inline]] void eight(std::size_t k) {
-    const PairTermColumns& c = columns_;
-    auto at = [k](const double* column) __attribute__((always_inline)) { return _mm512_loadu_pd(column + k); };
-    const __m512d t0 = unpack_low(at(c.fx), at(c.fy)), t1 = unpack_high(at(c.fx), at(c.fy));
-    const __m512d t2 = unpack_low(at(c.fz), at(c.tix)), t3 = unpack_high(at(c.fz), at(c.tix));
-    const __m512d t4 = unpack_low(at(c.tiy), at(c.tiz)), t5 = unpack_high(at(c.tiy), at(c.tiz));
-    const __m512d t6 = unpack_low(at(c.tjx), at(c.tjy)), t7 = unpack_high(at(c.tjx), at(c.tjy));
-    const __m512d last = at(c.tjz);
+    const double* const b = columns_.field(0, k);
+    auto at = [b](std::size_t f) __attribute__((always_inline)) { return _mm512_load_pd(b + kernels::kPairBlock * f); };
+    const __m512d t0 = unpack_low(at(0), at(1)), t1 = unpack_high(at(0), at(1));
+    const __m512d t2 = unpack_low(at(2), at(3)), t3 = unpack_high(at(2), at(3));
+    const __m512d t4 = unpack_low(at(4), at(5)), t5 = unpack_high(at(4), at(5));
+    const __m512d t6 = unpack_low(at(6), at(7)), t7 = unpack_high(at(6), at(7));
+    const __m512d last = at(8);
     const __m512d u0 = even_quarters(t0, t2), u1 = odd_quarters(t0, t2);
     const __m512d u2 = even_quarters(t1, t3), u3 = odd_quarters(t1, t3);
     const __m512d u4 = even_quarters(t4, t6), u5 = odd_quarters(t4, t6);
@@ -352,7 +358,7 @@ class OrderedSum {
 // goes into i's row where i's run of pairs ends. Pairs are keyed (id_i, id_j) with id_i < id_j,
 // so all of i's second-particle terms come before its run: the additions are those of the
 // arrays' two passes (add_second_particle_sums, then add_first_particle_sums), in their order,
-// with each pair's result columns read once. A form without the branch at a run's end (the
+// with each pair's result fields read once. A form without the branch at a run's end (the
 // row chosen by masks, a scratch row elsewhere) was slower in the engine's steps
 // (docs/benchmarks.md, "Twenty-first session"). The touching pairs mostly come in runs of
 // consecutive rows (in the dense state 25 breaks in 5858 pairs), so the next pair is taken to be
@@ -361,12 +367,10 @@ class OrderedSum {
 // docs/benchmarks.md, "Twenty-sixth session"). The empty asm keeps GCC from replacing the
 // guess by the list's value, which both branches hold.
 inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
-                             const double* __restrict fx, const double* __restrict fy, const double* __restrict fz,
-                             const double* __restrict tix, const double* __restrict tiy, const double* __restrict tiz,
-                             const double* __restrict tjx, const double* __restrict tjy, const double* __restrict tjz,
-                             const std::int32_t* __restrict list, std::size_t count, double* __restrict rows) {
+                             const double* __restrict results, const std::int32_t* __restrict list, std::size_t count,
+                             double* __restrict rows) {
   if (count == 0) return;
-  const PairTermColumns columns{fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz};
+  const PairTermColumns columns{results};
   RowTerms run;  // i's run so far
   std::size_t q = static_cast<std::size_t>(list[0]);
   std::int32_t i = pi[q];
@@ -403,15 +407,11 @@ inline void rows_ordered_sum(const std::int32_t* __restrict pi, const std::int32
 // "Twenty-sixth session"). Eight pairs that all touch, with no pair from behind among them, go
 // as one block. Returns how many of the pairs in [begin, end) touch.
 inline std::size_t rows_ordered_sum_stored(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
-                                    const double* __restrict fx, const double* __restrict fy,
-                                    const double* __restrict fz, const double* __restrict tix,
-                                    const double* __restrict tiy, const double* __restrict tiz,
-                                    const double* __restrict tjx, const double* __restrict tjy,
-                                    const double* __restrict tjz, const std::uint8_t* __restrict flags,
-                                    std::uint8_t touching, std::size_t begin, std::size_t end,
-                                    const std::int32_t* __restrict behind, std::size_t behind_count,
-                                    const std::int32_t* __restrict rank, double* __restrict rows) {
-  OrderedSum sum(pi, pj, {fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz}, rows);
+                                           const double* __restrict results, const std::uint8_t* __restrict flags,
+                                           std::uint8_t touching, std::size_t begin, std::size_t end,
+                                           const std::int32_t* __restrict behind, std::size_t behind_count,
+                                           const std::int32_t* __restrict rank, double* __restrict rows) {
+  OrderedSum sum(pi, pj, {results}, rows);
   // The next pair from behind and its place in key order (past every place once none is left).
   std::size_t b = 0;
   std::int32_t next_rank = behind_count ? rank[behind[0]] : std::numeric_limits<std::int32_t>::max();
@@ -428,6 +428,7 @@ inline std::size_t rows_ordered_sum_stored(const std::int32_t* __restrict pi, co
   };
   std::size_t k = begin;
 #if defined(__AVX512F__)
+  for (; k < end && k % 8 != 0; ++k) one(k);  // eight at a time from a block's start
   const std::uint64_t all_touch = 0x0101010101010101ULL * touching;
   for (; k + 8 <= end; k += 8) {
     std::uint64_t eight_flags;

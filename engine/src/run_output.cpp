@@ -261,14 +261,16 @@ void RunOutput::finish(const Simulation& sim, const Sample& last, const std::str
       pair_ids.push_back(p.id[i]);
       pair_ids.push_back(p.id[j]);
       overlap.push_back(res.overlap[q]);
-      max_overlap.push_back(hist.max_overlap[q]);
-      normal_force.push_back(res.normal_force[q]);
-      for (double v : {res.fx[q], res.fy[q], res.fz[q]}) force.push_back(v);
-      for (double v : {res.tix[q], res.tiy[q], res.tiz[q]}) torque_i.push_back(v);
-      for (double v : {res.tjx[q], res.tjy[q], res.tjz[q]}) torque_j.push_back(v);
-      for (double v : {hist.slide_x[q], hist.slide_y[q], hist.slide_z[q]}) slide.push_back(v);
-      for (double v : {hist.roll_x[q], hist.roll_y[q], hist.roll_z[q]}) roll.push_back(v);
-      for (double v : {hist.twist_x[q], hist.twist_y[q], hist.twist_z[q]}) twist.push_back(v);
+      max_overlap.push_back(hist.at(kernels::kMaxOverlap, q));
+      normal_force.push_back(res.at(kernels::kNormalForce, q));
+      for (std::size_t c3 = 0; c3 < 3; ++c3) {
+        force.push_back(res.at(kernels::kFx + c3, q));
+        torque_i.push_back(res.at(kernels::kTix + c3, q));
+        torque_j.push_back(res.at(kernels::kTjx + c3, q));
+        slide.push_back(hist.at(kernels::kSlideX + c3, q));
+        roll.push_back(hist.at(kernels::kRollX + c3, q));
+        twist.push_back(hist.at(kernels::kTwistX + c3, q));
+      }
     }
     const std::size_t c = overlap.size();
     h5::Handle cg = h5::create_group(fin.get(), "contacts");

@@ -378,8 +378,8 @@ double finish_particles(Kinematics k, const ForceSums& s, std::size_t begin, std
   return check;
 }
 
-// The six per-pair result columns one particle of each pair receives: the contact force (minus
-// it for the second particle) and that particle's torque.
+// The six per-pair result fields one particle of each pair receives: the contact force (minus
+// it for the second particle) and that particle's torque; blocked (pair q's at [blocked_slot(q)]).
 struct PairTerms {
   const double* __restrict fx;
   const double* __restrict fy;
@@ -401,8 +401,9 @@ void add_second_particle_sums(const std::int32_t* __restrict pj, const PairTerms
   for (std::size_t t = 0; t < count; ++t) {
     const auto q = static_cast<std::size_t>(list[t]);
     const auto j = static_cast<std::size_t>(pj[q]);
-    k.fx[j] -= c.fx[q], k.fy[j] -= c.fy[q], k.fz[j] -= c.fz[q];
-    k.tx[j] += c.tx[q], k.ty[j] += c.ty[q], k.tz[j] += c.tz[q];
+    const std::size_t b = kernels::blocked_slot(q);
+    k.fx[j] -= c.fx[b], k.fy[j] -= c.fy[b], k.fz[j] -= c.fz[b];
+    k.tx[j] += c.tx[b], k.ty[j] += c.ty[b], k.tz[j] += c.tz[b];
   }
 }
 
@@ -414,9 +415,9 @@ void add_first_particle_sums(const std::int32_t* __restrict pi, const PairTerms 
     const auto i = pi[list[t]];
     double sx = 0, sy = 0, sz = 0, ux = 0, uy = 0, uz = 0;
     for (; t < count && pi[list[t]] == i; ++t) {
-      const auto q = static_cast<std::size_t>(list[t]);
-      sx += c.fx[q], sy += c.fy[q], sz += c.fz[q];
-      ux += c.tx[q], uy += c.ty[q], uz += c.tz[q];
+      const std::size_t b = kernels::blocked_slot(static_cast<std::size_t>(list[t]));
+      sx += c.fx[b], sy += c.fy[b], sz += c.fz[b];
+      ux += c.tx[b], uy += c.ty[b], uz += c.tz[b];
     }
     const auto u = static_cast<std::size_t>(i);
     k.fx[u] += sx, k.fy[u] += sy, k.fz[u] += sz;
@@ -590,10 +591,9 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
   // only chooses the faster, and where it was high in the last step only the pairs behind the
   // front are listed.
   auto stored = [&](const std::int32_t* behind, std::size_t behind_count) {
-    const std::size_t in_front = rows_ordered_sum_stored(
-        pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy, r.tjz,
-        r.flags, kernels::kTouching, begin, front_end, behind, behind_count, pairs_.key_rank().data(),
-        force_rows_.data());
+    const std::size_t in_front = rows_ordered_sum_stored(pairs_.first().data(), pairs_.second().data(), r.fx, r.flags,
+                                                         kernels::kTouching, begin, front_end, behind, behind_count,
+                                                         pairs_.key_rank().data(), force_rows_.data());
     sum_as_stored_[p_index] = 8 * in_front >= 7 * (front_end - begin);
   };
   if (rows_current_ && sum_as_stored_[p_index]) {
@@ -618,8 +618,7 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
                                           touching_by_key_[p_index].data());
 #if defined(__AVX2__)
   if (rows_current_) {
-    rows_ordered_sum(pairs_.first().data(), pairs_.second().data(), r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy,
-                     r.tjz, list, count, force_rows_.data());
+    rows_ordered_sum(pairs_.first().data(), pairs_.second().data(), r.fx, list, count, force_rows_.data());
     return largest;
   }
 #endif

@@ -68,7 +68,8 @@ Simulation::Simulation(Config config, KernelKind kernel, SimulationState&& s)
   require(w.first.size() == w.keys.size() && w.second.size() == w.keys.size(), "neighbour arrays differ in length");
   require(w.x0.size() == n && w.y0.size() == n && w.z0.size() == n && w.r0.size() == n,
           "neighbour-list build positions do not match the particle count");
-  require(s.results.flags.size() == m && s.results.fx.size() == m, "pair results do not match the pair list");
+  require(s.results.flags.size() == m && s.results.size() == m && s.results.overlap.size() == m,
+          "pair results do not match the pair list");
   const std::size_t rows = s.history_keyed_apart ? s.history_keys.size() : m;
   require(s.history.size() == rows, "history rows do not match their keys");
   // The overlap check and D3 take the smallest radius from min_radius, not from the radii.

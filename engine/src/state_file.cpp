@@ -52,10 +52,12 @@ void load_final_state(Simulation& sim, const std::string& path, Phase phase) {
   for (std::size_t r = 0; r < c; ++r) {
     const std::size_t q = order[r];
     sorted_keys[r] = keys[q];
-    stored.max_overlap[r] = max_overlap[q];
-    stored.slide_x[r] = slide[3 * q], stored.slide_y[r] = slide[3 * q + 1], stored.slide_z[r] = slide[3 * q + 2];
-    stored.roll_x[r] = roll[3 * q], stored.roll_y[r] = roll[3 * q + 1], stored.roll_z[r] = roll[3 * q + 2];
-    stored.twist_x[r] = twist[3 * q], stored.twist_y[r] = twist[3 * q + 1], stored.twist_z[r] = twist[3 * q + 2];
+    stored.at(kernels::kMaxOverlap, r) = max_overlap[q];
+    for (std::size_t c3 = 0; c3 < 3; ++c3) {
+      stored.at(kernels::kSlideX + c3, r) = slide[3 * q + c3];
+      stored.at(kernels::kRollX + c3, r) = roll[3 * q + c3];
+      stored.at(kernels::kTwistX + c3, r) = twist[3 * q + c3];
+    }
   }
   sim.replace_history(sorted_keys, stored);
   h5::Handle fin = h5::open_group(file.get(), "final");

@@ -151,18 +151,19 @@ void contact_loop(const ParticleView& p, const PairView& pairs, const HistoryVie
     const Vec3 branch = minimum_image(load(p.x, p.y, p.z, i) - load(p.x, p.y, p.z, j), box_length);
     const Body bi{load(p.vx, p.vy, p.vz, i), load(p.wx, p.wy, p.wz, i), p.radius[i]};
     const Body bj{load(p.vx, p.vy, p.vz, j), load(p.wx, p.wy, p.wz, j), p.radius[j]};
-    History h{hv.max_overlap[k], load(hv.slide_x, hv.slide_y, hv.slide_z, k),
-              load(hv.roll_x, hv.roll_y, hv.roll_z, k),
-              load(hv.twist_x, hv.twist_y, hv.twist_z, k)};
+    const std::size_t b = blocked_slot(k);  // the history and the forces are blocked (arrays.hpp)
+    History h{hv.max_overlap[b], load(hv.slide_x, hv.slide_y, hv.slide_z, b),
+              load(hv.roll_x, hv.roll_y, hv.roll_z, b),
+              load(hv.twist_x, hv.twist_y, hv.twist_z, b)};
     const Result r = contact(bi, bj, branch, h, params, dt);
-    hv.max_overlap[k] = h.max_overlap;
-    store(h.sliding_spring, hv.slide_x, hv.slide_y, hv.slide_z, k);
-    store(h.rolling_spring, hv.roll_x, hv.roll_y, hv.roll_z, k);
-    store(h.torsion_spring, hv.twist_x, hv.twist_y, hv.twist_z, k);
-    store(r.force_i, out.fx, out.fy, out.fz, k);
-    store(r.torque_i, out.tix, out.tiy, out.tiz, k);
-    store(r.torque_j, out.tjx, out.tjy, out.tjz, k);
-    out.normal_force[k] = r.normal_force;
+    hv.max_overlap[b] = h.max_overlap;
+    store(h.sliding_spring, hv.slide_x, hv.slide_y, hv.slide_z, b);
+    store(h.rolling_spring, hv.roll_x, hv.roll_y, hv.roll_z, b);
+    store(h.torsion_spring, hv.twist_x, hv.twist_y, hv.twist_z, b);
+    store(r.force_i, out.fx, out.fy, out.fz, b);
+    store(r.torque_i, out.tix, out.tiy, out.tiz, b);
+    store(r.torque_j, out.tjx, out.tjy, out.tjz, b);
+    out.normal_force[b] = r.normal_force;
     out.overlap[k] = r.overlap;
     out.flags[k] = r.flags;
   }
@@ -175,7 +176,7 @@ void add_stress(const ParticleView& p, const PairView& pairs, const PairResultVi
   const std::size_t i = static_cast<std::size_t>(pairs.i[k]);
   const std::size_t j = static_cast<std::size_t>(pairs.j[k]);
   const Vec3 branch = minimum_image(load(p.x, p.y, p.z, i) - load(p.x, p.y, p.z, j), box_length);
-  const Eigen::Matrix3d s = stress_contribution(branch, load(res.fx, res.fy, res.fz, k));
+  const Eigen::Matrix3d s = stress_contribution(branch, load(res.fx, res.fy, res.fz, blocked_slot(k)));
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) sum9[3 * a + b] += s(a, b);
 }

@@ -3,9 +3,9 @@
 #include <xsimd/xsimd.hpp>
 
 #include <algorithm>
-#include <array>
 #include <cstdint>
 #include <cstring>
+#include <stdexcept>
 #include <vector>
 
 #include "swell/kernels/contact_law.hpp"
@@ -204,13 +204,10 @@ struct LoopConstants {
 // Pair indices whose law is run later in full batches (see block()).
 using Deferred = std::vector<std::int32_t>;
 
-// The history rows and the per-pair results a pair owns, as arrays of fields.
-std::array<double*, 10> history_fields(const HistoryView& h) {
-  return {h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x, h.roll_y, h.roll_z, h.twist_x, h.twist_y, h.twist_z};
-}
-std::array<double*, 10> force_fields(const PairResultView& r) {  // all results but overlap and flags
-  return {r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy, r.tjz, r.normal_force};
-}
+// Field f of the pairs from k in the blocked history and results (arrays.hpp): the fields of a
+// batch lie kPairBlock values apart from one base, so its twenty loads and stores need two
+// addresses, not twenty pointers, which the loop had to load again for each batch.
+constexpr std::size_t field_offset(std::size_t f) { return kPairBlock * f; }
 
 // One block of width(T) pairs starting at k. With `deferred`, a batch in which only a few pairs
 // touch (the common case while the packing is loose: many candidates, few contacts) gets its
@@ -251,11 +248,15 @@ SWELL_INLINE void block(const ParticleView& p, const Pairs& pairs, const History
       // sparse batch behind the front) needs only those deferred. The touching lanes' flags,
       // results and history come from run_deferred, which writes them all.
       if (!apart_lanes_zeroed<W>(out.flags + k, bits)) {
-        for (double* a : force_fields(out)) Tr::store(a + k, T(0.0));
+        double* const results = out.fx + blocked_slot(k);
+        double* const history = h.max_overlap + blocked_slot(k);
+        for (std::size_t f = 0; f < kBlockFields; ++f) Tr::store(results + field_offset(f), T(0.0));
         const std::uint64_t apart = apart_zeroed_bytes<W>(bits);
         std::memcpy(out.flags + k, &apart, W);
-        for (double* a : history_fields(h))
-          Tr::store(a + k, bits == 0 ? T(0.0) : lanes::select(touching, Tr::load(a + k), T(0.0)));
+        for (std::size_t f = 0; f < kBlockFields; ++f) {
+          double* const a = history + field_offset(f);
+          Tr::store(a, bits == 0 ? T(0.0) : lanes::select(touching, Tr::load(a), T(0.0)));
+        }
       }
       for (std::uint64_t b = bits; b; b &= b - 1)
         deferred->push_back(static_cast<std::int32_t>(k + static_cast<std::size_t>(__builtin_ctzll(b))));
@@ -263,19 +264,26 @@ SWELL_INLINE void block(const ParticleView& p, const Pairs& pairs, const History
     }
   }
   const BodyLanes<T> bi = Tr::body(p, ii, ii_row, radius_i), bj = Tr::body(p, jj, jj_row, radius_j);
-  HistoryLanes<T> hist{Tr::load(h.max_overlap + k),
-                       {Tr::load(h.slide_x + k), Tr::load(h.slide_y + k), Tr::load(h.slide_z + k)},
-                       {Tr::load(h.roll_x + k), Tr::load(h.roll_y + k), Tr::load(h.roll_z + k)},
-                       {Tr::load(h.twist_x + k), Tr::load(h.twist_y + k), Tr::load(h.twist_z + k)}};
+  double* const hb = h.max_overlap + blocked_slot(k);
+  double* const rb = out.fx + blocked_slot(k);
+  auto history = [hb](std::size_t f) __attribute__((always_inline)) { return hb + field_offset(f); };
+  auto results = [rb](std::size_t f) __attribute__((always_inline)) { return rb + field_offset(f); };
+  HistoryLanes<T> hist{Tr::load(history(kMaxOverlap)),
+                       {Tr::load(history(kSlideX)), Tr::load(history(kSlideY)), Tr::load(history(kSlideZ))},
+                       {Tr::load(history(kRollX)), Tr::load(history(kRollY)), Tr::load(history(kRollZ))},
+                       {Tr::load(history(kTwistX)), Tr::load(history(kTwistY)), Tr::load(history(kTwistZ))}};
   const ContactLanes<T> r = contact_law(branch, bi, bj, hist, c.params, c.law, T(c.dt));
-  Tr::store(h.max_overlap + k, hist.max_overlap);
-  Tr::store(h.slide_x + k, hist.sliding.x), Tr::store(h.slide_y + k, hist.sliding.y), Tr::store(h.slide_z + k, hist.sliding.z);
-  Tr::store(h.roll_x + k, hist.rolling.x), Tr::store(h.roll_y + k, hist.rolling.y), Tr::store(h.roll_z + k, hist.rolling.z);
-  Tr::store(h.twist_x + k, hist.torsion.x), Tr::store(h.twist_y + k, hist.torsion.y), Tr::store(h.twist_z + k, hist.torsion.z);
-  Tr::store(out.fx + k, r.force_i.x), Tr::store(out.fy + k, r.force_i.y), Tr::store(out.fz + k, r.force_i.z);
-  Tr::store(out.tix + k, r.torque_i.x), Tr::store(out.tiy + k, r.torque_i.y), Tr::store(out.tiz + k, r.torque_i.z);
-  Tr::store(out.tjx + k, r.torque_j.x), Tr::store(out.tjy + k, r.torque_j.y), Tr::store(out.tjz + k, r.torque_j.z);
-  Tr::store(out.normal_force + k, r.normal_force);
+  Tr::store(history(kMaxOverlap), hist.max_overlap);
+  Tr::store(history(kSlideX), hist.sliding.x), Tr::store(history(kSlideY), hist.sliding.y);
+  Tr::store(history(kSlideZ), hist.sliding.z);
+  Tr::store(history(kRollX), hist.rolling.x), Tr::store(history(kRollY), hist.rolling.y);
+  Tr::store(history(kRollZ), hist.rolling.z);
+  Tr::store(history(kTwistX), hist.torsion.x), Tr::store(history(kTwistY), hist.torsion.y);
+  Tr::store(history(kTwistZ), hist.torsion.z);
+  Tr::store(results(kFx), r.force_i.x), Tr::store(results(kFy), r.force_i.y), Tr::store(results(kFz), r.force_i.z);
+  Tr::store(results(kTix), r.torque_i.x), Tr::store(results(kTiy), r.torque_i.y), Tr::store(results(kTiz), r.torque_i.z);
+  Tr::store(results(kTjx), r.torque_j.x), Tr::store(results(kTjy), r.torque_j.y), Tr::store(results(kTjz), r.torque_j.z);
+  Tr::store(results(kNormalForce), r.normal_force);
   Tr::store(out.overlap + k, r.overlap);
   if constexpr (W == 1) {
     out.flags[k] = static_cast<std::uint8_t>(r.touching ? kTouching | (r.sliding ? kSliding : 0) |
@@ -303,28 +311,29 @@ SWELL_INLINE void staged_block(const ParticleView& p, const Pairs& pairs, const 
                                const PairResultView& out, const std::int32_t* list, std::size_t count,
                                const LoopConstants& c) {
   constexpr std::size_t W = Traits<T>::width;
-  const std::array<double*, 10> history = history_fields(h), forces = force_fields(out);
   alignas(64) std::int32_t si[W], sj[W], si_row[W], sj_row[W];
-  alignas(64) double sh[10][W], s_overlap[W];
+  // One block of the blocked layout (its first W pairs used), as block() reads it at k = 0.
+  alignas(64) double sh[kBlockFields][kPairBlock], s_overlap[W];
   // Zeros: a batch of pairs all apart and zeroed before writes no result (block), and its
   // pairs' results are zeros.
-  alignas(64) double so[10][W] = {};
+  alignas(64) double so[kBlockFields][kPairBlock] = {};
   alignas(64) std::uint8_t sf[W];
   for (std::size_t l = 0; l < W; ++l) {
     const auto q = static_cast<std::size_t>(list[l < count ? l : 0]);
     si[l] = pairs.i[q], sj[l] = pairs.j[q];
     si_row[l] = pairs.i_row[q - pairs.row_base], sj_row[l] = pairs.j_row[q - pairs.row_base];
-    for (std::size_t f = 0; f < 10; ++f) sh[f][l] = history[f][q];
+    const double* const history = h.max_overlap + blocked_slot(q);
+    for (std::size_t f = 0; f < kBlockFields; ++f) sh[f][l] = history[field_offset(f)];
     sf[l] = out.flags[q];  // read where every lane is apart (block's test of pairs zeroed before)
   }
   const Pairs staged_pairs{si, sj, si_row, sj_row, 0};
-  const HistoryView staged_history{sh[0], sh[1], sh[2], sh[3], sh[4], sh[5], sh[6], sh[7], sh[8], sh[9]};
-  const PairResultView staged_results{so[0], so[1], so[2], so[3], so[4],     so[5],
-                                      so[6], so[7], so[8], so[9], s_overlap, sf};
-  block<T>(p, staged_pairs, staged_history, staged_results, 0, c, nullptr);
+  block<T>(p, staged_pairs, blocked_history(&sh[0][0]), blocked_results(&so[0][0], s_overlap, sf), 0, c, nullptr);
   for (std::size_t l = 0; l < count; ++l) {
     const auto q = static_cast<std::size_t>(list[l]);
-    for (std::size_t f = 0; f < 10; ++f) history[f][q] = sh[f][l], forces[f][q] = so[f][l];
+    double* const history = h.max_overlap + blocked_slot(q);
+    double* const results = out.fx + blocked_slot(q);
+    for (std::size_t f = 0; f < kBlockFields; ++f)
+      history[field_offset(f)] = sh[f][l], results[field_offset(f)] = so[f][l];
     out.overlap[q] = s_overlap[l];
     out.flags[q] = sf[l];
   }
@@ -379,6 +388,8 @@ void loop(const ParticleView& p, const PairView& pairs, const HistoryView& h, co
     with_rows = {pairs.i, pairs.j, rows_i.data(), rows_j.data(), begin};
   }
   std::size_t k = begin;
+  // A batch must start at a multiple of W to lie in one block of the history and results.
+  for (; k < end && k % W != 0; ++k) deferred.push_back(static_cast<std::int32_t>(k));
   for (; k + W <= end; k += W) block<T>(p, with_rows, h, out, k, c, &deferred);
   // The pairs after the last full batch join the deferred ones, which they fill up.
   for (; k < end; ++k) deferred.push_back(static_cast<std::int32_t>(k));
@@ -425,6 +436,8 @@ const char* simd_name(SimdArch arch) {
 void contact_loop_simd(SimdArch arch, const ParticleView& p, const PairView& pairs, const HistoryView& h,
                        const PairResultView& out, std::size_t begin, std::size_t end, double box_length,
                        const ContactParams& params, double dt) {
+  if (!is_blocked(h) || !is_blocked(out))
+    throw std::invalid_argument("contact_loop_simd: the history and results must be blocked views (blocked_history, blocked_results)");
   switch (arch) {
 #if XSIMD_WITH_AVX2
     case SimdArch::Avx2: return loop<xsimd::batch<double, xsimd::avx2>>(p, pairs, h, out, begin, end, box_length, params, dt);

@@ -1,6 +1,7 @@
 #pragma once
 // Array views the contact loops read and write. Kernels know nothing of the engine's
-// containers: they get raw pointers to structure-of-arrays data.
+// containers: they get raw pointers to structure-of-arrays data, the pairs' history and
+// results in blocks of eight pairs (below).
 #include <cstddef>
 #include <cstdint>
 
@@ -24,7 +25,30 @@ struct PairView {
   const std::int32_t *i_row = nullptr, *j_row = nullptr;
 };
 
-// Contact history, one row per candidate pair (model.md N2, S1-S6).
+// History and per-pair results are stored in blocks of kPairBlock pairs: a block holds the
+// kPairBlock pairs' values of its first field, then of its second, and so on, so that pair k's
+// value of field f is at blocks[blocked_slot(k) + kPairBlock * f]. A batch of pairs then reads
+// and writes its ten history fields and its ten results in two runs of 640 bytes, not in twenty
+// arrays, and the kernel streams through two arrays instead of twenty (BM_SimdKernel 1.14 times
+// as fast at 7000 contacts, 1.6 times at 50,000: docs/benchmarks.md, "Thirtieth session").
+// A batch of W <= kPairBlock pairs (W a power of two) starting at a multiple of W lies in one
+// block, and each of its fields is W consecutive values.
+inline constexpr std::size_t kPairBlock = 8;
+inline constexpr std::size_t kBlockFields = 10;  // of the history, and of the blocked results
+inline constexpr std::size_t blocked_slot(std::size_t k) {
+  return k / kPairBlock * (kPairBlock * kBlockFields) + k % kPairBlock;
+}
+// The fields' places in a block, of the history and of the blocked results.
+enum HistoryField : std::size_t { kMaxOverlap, kSlideX, kSlideY, kSlideZ, kRollX, kRollY, kRollZ, kTwistX, kTwistY, kTwistZ };
+enum ResultField : std::size_t { kFx, kFy, kFz, kTix, kTiy, kTiz, kTjx, kTjy, kTjz, kNormalForce };
+// Values a blocked store of `rows` pairs holds (whole blocks).
+inline constexpr std::size_t blocked_size(std::size_t rows) {
+  return (rows + kPairBlock - 1) / kPairBlock * (kPairBlock * kBlockFields);
+}
+
+// Contact history, one row per candidate pair (model.md N2, S1-S6), blocked: pair k's values
+// at field[blocked_slot(k)]. Made by blocked_history, so field f starts at max_overlap +
+// kPairBlock * f (the kernel reads a batch's fields from one base; is_blocked checks it).
 struct HistoryView {
   double *max_overlap;
   double *slide_x, *slide_y, *slide_z;
@@ -32,7 +56,9 @@ struct HistoryView {
   double *twist_x, *twist_y, *twist_z;
 };
 
-// Per-pair results; a later pass adds them to the particles in a fixed order.
+// Per-pair results; a later pass adds them to the particles in a fixed order. The ten force
+// fields are blocked as the history (pair k's at field[blocked_slot(k)], field f at fx +
+// kPairBlock * f, made by blocked_results); overlap and flags are plain arrays (pair k's at [k]).
 struct PairResultView {
   double *fx, *fy, *fz;       // total contact force on i (normal + sliding); on j it is minus this
   double *tix, *tiy, *tiz;    // torque on i
@@ -41,5 +67,30 @@ struct PairResultView {
   double *overlap;            // delta (may be negative when apart)
   std::uint8_t *flags;        // ContactFlag bits
 };
+
+inline HistoryView blocked_history(double* blocks) {
+  constexpr std::size_t B = kPairBlock;
+  return {blocks,         blocks + B,     blocks + 2 * B, blocks + 3 * B, blocks + 4 * B,
+          blocks + 5 * B, blocks + 6 * B, blocks + 7 * B, blocks + 8 * B, blocks + 9 * B};
+}
+inline PairResultView blocked_results(double* blocks, double* overlap, std::uint8_t* flags) {
+  constexpr std::size_t B = kPairBlock;
+  return {blocks,         blocks + B,     blocks + 2 * B, blocks + 3 * B, blocks + 4 * B, blocks + 5 * B,
+          blocks + 6 * B, blocks + 7 * B, blocks + 8 * B, blocks + 9 * B, overlap,        flags};
+}
+// Whether the views' fields are laid out as blocked_history and blocked_results make them.
+inline bool is_blocked(const HistoryView& h) {
+  const double* f[] = {h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x,
+                       h.roll_y,      h.roll_z,  h.twist_x, h.twist_y, h.twist_z};
+  for (std::size_t k = 0; k < kBlockFields; ++k)
+    if (f[k] != h.max_overlap + kPairBlock * k) return false;
+  return true;
+}
+inline bool is_blocked(const PairResultView& r) {
+  const double* f[] = {r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy, r.tjz, r.normal_force};
+  for (std::size_t k = 0; k < kBlockFields; ++k)
+    if (f[k] != r.fx + kPairBlock * k) return false;
+  return true;
+}
 
 }  // namespace swell::kernels

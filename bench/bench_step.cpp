@@ -8,6 +8,8 @@
 //    Simulation::kSplitPairs), so that the threads:2 runs of a small state use two threads.
 //    SWELL_PARTICLE_ROWS=0 keeps the particles in the arrays (Simulation::set_particle_rows),
 //    for comparing one binary both ways (bench/ab_steps.sh with a wrapper script).
+//    SWELL_STEP_MIN_TIME=S runs each repetition of a state's step for S seconds (default 1),
+//    for the many short repetitions of bench/ab_min.sh.
 // Run: build/bench/bench_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -99,6 +101,10 @@ void BM_PairListBuild(benchmark::State& state, std::string path) {
 }
 
 void register_states() {
+  // SWELL_STEP_MIN_TIME: seconds per repetition of a state's step (default 1), shorter for the
+  // many repetitions of bench/ab_min.sh.
+  double min_time = 1.0;
+  if (const char* env = std::getenv("SWELL_STEP_MIN_TIME")) min_time = std::strtod(env, nullptr);
   std::vector<std::string> paths;
   if (const char* env = std::getenv("SWELL_STATES")) {
     std::istringstream in(env);
@@ -115,7 +121,7 @@ void register_states() {
                                    std::pair{KernelKind::Reference, 1}}) {
       const std::string name = "BM_StepState/" + stem + "/" + kernel_name(kernel) + "/threads:" + std::to_string(threads);
       benchmark::RegisterBenchmark(name.c_str(), BM_StepState, path, kernel, threads)
-          ->MinTime(1.0)
+          ->MinTime(min_time)
           ->UseRealTime();
     }
     benchmark::RegisterBenchmark(("BM_PairListBuild/" + stem).c_str(), BM_PairListBuild, path)->UseRealTime();

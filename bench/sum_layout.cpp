@@ -1,5 +1,6 @@
-// The ordered sum of a step (Simulation::contact_part's two passes: the second particles' terms
-// in pair order, then each first particle's run) into the engine's six force arrays against the
+// The ordered sum of a step (Simulation::contact_part's two passes until the thirtieth session:
+// the second particles' terms in pair order, then each first particle's run, each pass over six
+// result columns) into the engine's six force arrays against the
 // same additions, in the same order, into one row of 8 doubles (one cache line) a particle:
 // what the sum would cost if the forces were kept in rows. Each state of the command line is
 // loaded and stepped once; its touching pairs in key order and their results are then summed
@@ -38,8 +39,8 @@ struct Arrays {
 };
 constexpr std::size_t kRow = 8;
 
-// The engine's two passes, copied from simulation.cpp (add_second_particle_sums, then
-// add_first_particle_sums) to be timed outside a step.
+// The engine's two passes as simulation.cpp had them (add_second_particle_sums, then
+// add_first_particle_sums, on result columns) to be timed outside a step.
 __attribute__((noinline)) void sum_into_arrays(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
                                                const Terms ci, const Terms cj, const std::int32_t* __restrict list,
                                                std::size_t count, const Arrays k) {
@@ -129,10 +130,12 @@ int main(int argc, char** argv) {
     const std::int32_t* pi = sim->pairs().first().data();
     const std::int32_t* pj = sim->pairs().second().data();
     // The results as columns, one array per field, as the engine kept them before blocking them.
-    std::vector<double> c[9];
-    for (std::size_t f = 0; f < 9; ++f) c[f] = r.column(f);
-    const Terms ci{c[0].data(), c[1].data(), c[2].data(), c[3].data(), c[4].data(), c[5].data()};
-    const Terms cj{c[0].data(), c[1].data(), c[2].data(), c[6].data(), c[7].data(), c[8].data()};
+    std::vector<double> column[9];
+    for (std::size_t f = 0; f < 9; ++f) column[f] = r.column(f);
+    const Terms ci{column[0].data(), column[1].data(), column[2].data(),
+                   column[3].data(), column[4].data(), column[5].data()};
+    const Terms cj{column[0].data(), column[1].data(), column[2].data(),
+                   column[6].data(), column[7].data(), column[8].data()};
     const std::size_t n = sim->particles().size();
     std::vector<double> arrays(6 * n, 0.0), storage(kRow * n + kRow, 0.0);
     double* rows = storage.data() + (kRow - reinterpret_cast<std::uintptr_t>(storage.data()) / 8 % kRow) % kRow;

@@ -164,7 +164,8 @@ TEST(ParticleRows, FirstHalfCheckSeesANonFiniteVelocity) {
 #if defined(__AVX2__)
 // The ordered sum over the pairs as stored (rows_ordered_sum_stored, which the engine takes where
 // nearly every pair of the front touches) and the list form both add the terms of the touching
-// pairs into the rows in the order of the arrays' two passes, bit for bit: pairs in key order
+// pairs into the rows in the order of the arrays' two passes (the order of the engine's one pass,
+// add_particle_sums), bit for bit: pairs in key order
 // with runs of one and more pairs, apart pairs first, last and between, whose results (NaN here)
 // must be skipped, all pairs apart, windows that start and end inside a block of eight, and
 // pairs stored as a front and a rest behind it (each in key order, as PairList::arrange leaves
@@ -233,7 +234,7 @@ TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
         swell::particle_rows::rows_ordered_sum_stored(pi.data(), pj.data(), blocks.data(), flags.data(),
                                                       swell::kernels::kTouching, begin, front_end,
                                                       list.data() + in_front, list.size() - in_front, rank.data(), b);
-        // The arrays' two passes (Simulation's add_second_particle_sums, add_first_particle_sums),
+        // The two passes (the second particles' terms in pair order, then every run's sum),
         // written out plainly over the touching pairs in key order.
         std::vector<std::int32_t> by_key;
         for (std::size_t k = 0; k < m; ++k) {

@@ -279,9 +279,8 @@ struct PairTermRows {
 // a pair's second particle follows its first in key order, so it is never the particle of the
 // run before), and each pair's terms of its second particle j, minus the force and its torque
 // tj, go into j's row at once. Pairs are keyed (id_i, id_j) with id_i < id_j, so all of i's
-// second-particle terms come before its run: the additions are those of the arrays' two passes
-// (add_second_particle_sums, then add_first_particle_sums), in their order, with each pair's
-// result columns read once. (The list form, rows_ordered_sum, was 1.3-3% slower a step at
+// second-particle terms come before its run: the additions are those of the arrays' sum
+// (add_particle_sums), in its order, with each pair's results read once. (The list form, rows_ordered_sum, was 1.3-3% slower a step at
 // nu = 0.2 and in the loose state written with this class, and 1-4% slower with blocks of eight:
 // docs/benchmarks.md, "Twenty-seventh session".)
 class OrderedSum {
@@ -357,8 +356,7 @@ class OrderedSum {
 // tj) into j's row at once, and of its first particle (the force, ti) into a running sum that
 // goes into i's row where i's run of pairs ends. Pairs are keyed (id_i, id_j) with id_i < id_j,
 // so all of i's second-particle terms come before its run: the additions are those of the
-// arrays' two passes (add_second_particle_sums, then add_first_particle_sums), in their order,
-// with each pair's result fields read once. A form without the branch at a run's end (the
+// arrays' sum (add_particle_sums), in its order, with each pair's result fields read once. A form without the branch at a run's end (the
 // row chosen by masks, a scratch row elsewhere) was slower in the engine's steps
 // (docs/benchmarks.md, "Twenty-first session"). The touching pairs mostly come in runs of
 // consecutive rows (in the dense state 25 breaks in 5858 pairs), so the next pair is taken to be

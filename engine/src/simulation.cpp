@@ -378,46 +378,33 @@ double finish_particles(Kinematics k, const ForceSums& s, std::size_t begin, std
   return check;
 }
 
-// The six per-pair result fields one particle of each pair receives: the contact force (minus
-// it for the second particle) and that particle's torque; blocked (pair q's at [blocked_slot(q)]).
-struct PairTerms {
-  const double* __restrict fx;
-  const double* __restrict fy;
-  const double* __restrict fz;
-  const double* __restrict tx;
-  const double* __restrict ty;
-  const double* __restrict tz;
-};
-PairTerms first_particle_terms(const kernels::PairResultView& r) { return {r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz}; }
-PairTerms second_particle_terms(const kernels::PairResultView& r) { return {r.fx, r.fy, r.fz, r.tjx, r.tjy, r.tjz}; }
-
 // The ordered sum of the per-pair results of the pairs in `list` (pair order) into F and q: it
 // does not depend on how the pairs were computed. Pairs are sorted by (id_i, id_j), so a
-// particle's pairs as the second particle all come before its own run of pairs as the first.
-// Adding all second-particle terms in pair order first, then every run's sum, is therefore the
-// order of one pass over the pairs; two passes keep fewer arrays live in each loop.
-void add_second_particle_sums(const std::int32_t* __restrict pj, const PairTerms c,
-                              const std::int32_t* __restrict list, std::size_t count, const ForceSums& k) {
-  for (std::size_t t = 0; t < count; ++t) {
-    const auto q = static_cast<std::size_t>(list[t]);
-    const auto j = static_cast<std::size_t>(pj[q]);
-    const std::size_t b = kernels::blocked_slot(q);
-    k.fx[j] -= c.fx[b], k.fy[j] -= c.fy[b], k.fz[j] -= c.fz[b];
-    k.tx[j] += c.tx[b], k.ty[j] += c.ty[b], k.tz[j] += c.tz[b];
-  }
-}
-
-// A run of pairs shares its first particle, whose sums are kept in registers for the run.
-void add_first_particle_sums(const std::int32_t* __restrict pi, const PairTerms c,
-                             const std::int32_t* __restrict list, std::size_t count, const ForceSums& k) {
+// particle's pairs as the second particle all come before its own run of pairs as the first:
+// each pair's terms of its second particle (minus the force, its torque tj) are added at once,
+// and the terms of a run's first particle (the force, ti) in registers, added where the run
+// ends. Every particle so gets its second-particle terms in pair order, then its run's sum (the
+// order rows_ordered_sum keeps too). One pass reads each pair's nine results from its block
+// once; two passes over six fields each, the form of the twenty arrays, took 2.6 times as long
+// on the blocks at N = 110,592 (docs/benchmarks.md, "Thirtieth session").
+void add_particle_sums(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
+                       const double* __restrict results, const std::int32_t* __restrict list, std::size_t count,
+                       const ForceSums& k) {
+  using kernels::kPairBlock;
   std::size_t t = 0;
   while (t < count) {
     const auto i = pi[list[t]];
     double sx = 0, sy = 0, sz = 0, ux = 0, uy = 0, uz = 0;
     for (; t < count && pi[list[t]] == i; ++t) {
-      const std::size_t b = kernels::blocked_slot(static_cast<std::size_t>(list[t]));
-      sx += c.fx[b], sy += c.fy[b], sz += c.fz[b];
-      ux += c.tx[b], uy += c.ty[b], uz += c.tz[b];
+      const auto q = static_cast<std::size_t>(list[t]);
+      const double* r = results + kernels::blocked_slot(q);
+      auto field = [r](std::size_t f) { return r[kPairBlock * f]; };
+      const double fx = field(kernels::kFx), fy = field(kernels::kFy), fz = field(kernels::kFz);
+      const auto j = static_cast<std::size_t>(pj[q]);
+      k.fx[j] -= fx, k.fy[j] -= fy, k.fz[j] -= fz;
+      k.tx[j] += field(kernels::kTjx), k.ty[j] += field(kernels::kTjy), k.tz[j] += field(kernels::kTjz);
+      sx += fx, sy += fy, sz += fz;
+      ux += field(kernels::kTix), uy += field(kernels::kTiy), uz += field(kernels::kTiz);
     }
     const auto u = static_cast<std::size_t>(i);
     k.fx[u] += sx, k.fy[u] += sy, k.fz[u] += sz;
@@ -623,8 +610,7 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
   }
 #endif
   const ForceSums sums = part == 0 ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
-  add_second_particle_sums(pairs_.second().data(), second_particle_terms(results), list, count, sums);
-  add_first_particle_sums(pairs_.first().data(), first_particle_terms(results), list, count, sums);
+  add_particle_sums(pairs_.first().data(), pairs_.second().data(), results.fx, list, count, sums);
   return largest;
 }
 

@@ -1,6 +1,5 @@
 #include "swell/engine/contact_table.hpp"
 
-#include <algorithm>
 #include <stdexcept>
 
 #include "swell/kernels/params.hpp"

@@ -29,8 +29,8 @@ struct PairView {
 // kPairBlock pairs' values of its first field, then of its second, and so on, so that pair k's
 // value of field f is at blocks[blocked_slot(k) + kPairBlock * f]. A batch of pairs then reads
 // and writes its ten history fields and its ten results in two runs of 640 bytes, not in twenty
-// arrays, and the kernel streams through two arrays instead of twenty (BM_SimdKernel 1.14 times
-// as fast at 7000 contacts, 1.6 times at 50,000: docs/benchmarks.md, "Thirtieth session").
+// arrays, and the kernel streams through two arrays instead of twenty (BM_SimdKernel 1.2 times
+// as fast at 7000 contacts, 1.3-1.6 times from 50,000: docs/benchmarks.md, "Thirtieth session").
 // A batch of W <= kPairBlock pairs (W a power of two) starting at a multiple of W lies in one
 // block, and each of its fields is W consecutive values.
 inline constexpr std::size_t kPairBlock = 8;

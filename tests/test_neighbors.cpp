@@ -305,13 +305,14 @@ struct HistoryRow {
 };
 
 std::map<std::uint64_t, HistoryRow> history_by_key(const swell::Simulation& sim) {
+  namespace K = swell::kernels;
   std::map<std::uint64_t, HistoryRow> out;
   const auto& h = sim.history();
   const auto& keys = sim.pairs().keys();
   for (std::size_t q = 0; q < keys.size(); ++q)
-    out[keys[q]] = {h.at(swell::kernels::kMaxOverlap, q), Vec3(h.at(swell::kernels::kSlideX, q), h.at(swell::kernels::kSlideY, q), h.at(swell::kernels::kSlideZ, q)),
-                    Vec3(h.at(swell::kernels::kRollX, q), h.at(swell::kernels::kRollY, q), h.at(swell::kernels::kRollZ, q)),
-                    Vec3(h.at(swell::kernels::kTwistX, q), h.at(swell::kernels::kTwistY, q), h.at(swell::kernels::kTwistZ, q))};
+    out[keys[q]] = {h.at(K::kMaxOverlap, q), Vec3(h.at(K::kSlideX, q), h.at(K::kSlideY, q), h.at(K::kSlideZ, q)),
+                    Vec3(h.at(K::kRollX, q), h.at(K::kRollY, q), h.at(K::kRollZ, q)),
+                    Vec3(h.at(K::kTwistX, q), h.at(K::kTwistY, q), h.at(K::kTwistZ, q))};
   return out;
 }
 

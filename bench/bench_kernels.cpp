@@ -65,7 +65,7 @@ struct Contacts {
     const std::size_t m = flags.size();
     history_blocks.assign(blocked_size(m), 0.0), result_blocks.assign(blocked_size(m), 0.0);
     for (std::size_t k = 0; k < m; ++k)
-      for (std::size_t f = 0; f < kBlockFields; ++f) history_blocks[blocked_slot(k) + kPairBlock * f] = h[f][k];
+      for (std::size_t f = 0; f < kBlockFields; ++f) history_blocks[blocked_index(k, f)] = h[f][k];
   }
   HistoryView history() { return blocked_history(history_blocks.data()); }
   PairResultView results() { return blocked_results(result_blocks.data(), out[10].data(), flags.data()); }

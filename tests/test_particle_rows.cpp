@@ -229,7 +229,7 @@ TEST(ParticleRows, OrderedSumAsStoredGivesTheBitsOfTheList) {
         // The nine terms blocked, as the engine keeps its pair results (kernels/arrays.hpp).
         swell::aligned_vector<double> blocks(swell::kernels::blocked_size(m), 0.0);
         for (std::size_t q = 0; q < m; ++q)
-          for (std::size_t d = 0; d < 9; ++d) blocks[swell::kernels::blocked_slot(q) + swell::kernels::kPairBlock * d] = t[d][q];
+          for (std::size_t d = 0; d < 9; ++d) blocks[swell::kernels::blocked_index(q, d)] = t[d][q];
         swell::particle_rows::rows_ordered_sum(pi.data(), pj.data(), blocks.data(), merged, list.size(), a);
         swell::particle_rows::rows_ordered_sum_stored(pi.data(), pj.data(), blocks.data(), flags.data(),
                                                       swell::kernels::kTouching, begin, front_end,

@@ -45,11 +45,11 @@ void on_blocks(Arrays& a, Loop loop) {
   std::vector<double, xsimd::aligned_allocator<double, 64>> history(blocked_size(m)), results(blocked_size(m));
   for (std::size_t k = 0; k < m; ++k)
     for (std::size_t f = 0; f < kBlockFields; ++f)
-      history[blocked_slot(k) + kPairBlock * f] = a.h[f][k], results[blocked_slot(k) + kPairBlock * f] = a.out[f][k];
+      history[blocked_index(k, f)] = a.h[f][k], results[blocked_index(k, f)] = a.out[f][k];
   loop(blocked_history(history.data()), blocked_results(results.data(), a.out[10].data(), a.flags.data()));
   for (std::size_t k = 0; k < m; ++k)
     for (std::size_t f = 0; f < kBlockFields; ++f)
-      a.h[f][k] = history[blocked_slot(k) + kPairBlock * f], a.out[f][k] = results[blocked_slot(k) + kPairBlock * f];
+      a.h[f][k] = history[blocked_index(k, f)], a.out[f][k] = results[blocked_index(k, f)];
 }
 void reference_loop(Arrays& a, std::size_t begin, std::size_t end, const ContactParams& p, double dt) {
   on_blocks(a, [&](const HistoryView& h, const PairResultView& r) {

@@ -8,8 +8,8 @@ namespace swell {
 
 using kernels::blocked_size;
 using kernels::blocked_slot;
+using kernels::field_offset;
 using kernels::kBlockFields;
-using kernels::kPairBlock;
 
 std::vector<double> BlockedRows::column(std::size_t field) const {
   std::vector<double> values(rows_);
@@ -35,6 +35,11 @@ void BlockedRows::resize_rows(std::size_t n) {
     for (std::size_t f = 0; f < kBlockFields; ++f) at(f, q) = 0.0;
 }
 
+void BlockedRows::assign_zero_rows(std::size_t n) {
+  blocks_.assign(blocked_size(n), 0.0);
+  rows_ = n;
+}
+
 void BlockedRows::carry_rows_from(const BlockedRows& old, const std::vector<std::int32_t>& from) {
   const std::size_t n = from.size();
   resize_rows_uninitialized(n);
@@ -44,9 +49,9 @@ void BlockedRows::carry_rows_from(const BlockedRows& old, const std::vector<std:
     double* row = to + blocked_slot(b);
     if (from[b] >= 0) {
       const double* was = source + blocked_slot(static_cast<std::size_t>(from[b]));
-      for (std::size_t f = 0; f < kBlockFields; ++f) row[kPairBlock * f] = was[kPairBlock * f];
+      for (std::size_t f = 0; f < kBlockFields; ++f) row[field_offset(f)] = was[field_offset(f)];
     } else {
-      for (std::size_t f = 0; f < kBlockFields; ++f) row[kPairBlock * f] = 0.0;
+      for (std::size_t f = 0; f < kBlockFields; ++f) row[field_offset(f)] = 0.0;
     }
   }
 }
@@ -58,8 +63,7 @@ void ContactTable::merge_from(const ContactTable& old, const KeyedRows& old_rows
 }
 
 void PairResults::resize(std::size_t n) {
-  resize_rows_uninitialized(0);
-  resize_rows(n);
+  assign_zero_rows(n);
   overlap.assign(n, 0.0);
   flags.assign(n, 0);
 }

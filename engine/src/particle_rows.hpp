@@ -252,25 +252,25 @@ struct RowTerms {
 
 // Pair k's terms of the ordered sum: those of its first particle [f ti] and of its second
 // [-f tj] (a row r gets r + (-f) for r - f, the same bits), from the blocked result fields
-// (kernels/arrays.hpp; fx fy fz tix tiy tiz tjx tjy tjz are fields 0-8 from `blocks`).
+// (kernels/arrays.hpp).
 struct PairTermColumns {
   const double* __restrict blocks;
-  // Field f of the pairs from k (k a multiple of 8 for eight consecutive pairs).
-  [[gnu::always_inline]] const double* field(std::size_t f, std::size_t k) const {
-    return blocks + kernels::blocked_slot(k) + kernels::kPairBlock * f;
-  }
+  // Pair k's slot: its field f at field_offset(f) from it (eight consecutive pairs there from a
+  // multiple of 8).
+  [[gnu::always_inline]] const double* slot(std::size_t k) const { return blocks + kernels::blocked_slot(k); }
 };
 struct PairTermRows {
   RowTerms first, second;
 };
 [[gnu::always_inline]] inline PairTermRows pair_terms(const PairTermColumns& c, std::size_t k) {
   auto pair = [](const double* a, const double* b) { return _mm_loadh_pd(_mm_load_sd(a), b); };
-  const double* const b = c.field(0, k);
-  auto f = [b](std::size_t n) { return b + kernels::kPairBlock * n; };
+  using namespace kernels;
+  const double* const b = c.slot(k);
+  auto f = [b](ResultField n) { return b + field_offset(n); };
   const __m256d negate_force = _mm256_castsi256_pd(_mm256_setr_epi64x(INT64_MIN, INT64_MIN, INT64_MIN, 0));
-  const __m256d force = _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(f(0), f(1))), pair(f(2), f(3)), 1);
-  const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(f(6)), 0x8);
-  return {RowTerms(force, pair(f(4), f(5))), RowTerms(to_j, pair(f(7), f(8)))};
+  const __m256d force = _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(f(kFx), f(kFy))), pair(f(kFz), f(kTix)), 1);
+  const __m256d to_j = _mm256_blend_pd(_mm256_xor_pd(force, negate_force), _mm256_broadcast_sd(f(kTjx)), 0x8);
+  return {RowTerms(force, pair(f(kTiy), f(kTiz))), RowTerms(to_j, pair(f(kTjy), f(kTjz)))};
 }
 
 // The ordered sum over pairs in key order, pair by pair or eight at a time (for
@@ -280,9 +280,10 @@ struct PairTermRows {
 // run before), and each pair's terms of its second particle j, minus the force and its torque
 // tj, go into j's row at once. Pairs are keyed (id_i, id_j) with id_i < id_j, so all of i's
 // second-particle terms come before its run: the additions are those of the arrays' sum
-// (add_particle_sums), in its order, with each pair's results read once. (The list form, rows_ordered_sum, was 1.3-3% slower a step at
-// nu = 0.2 and in the loose state written with this class, and 1-4% slower with blocks of eight:
-// docs/benchmarks.md, "Twenty-seventh session".)
+// (add_particle_sums), in its order, with each pair's results read once. (The list form,
+// rows_ordered_sum, was 1.3-3% slower a step at nu = 0.2 and in the loose state written with
+// this class, and 1-4% slower with blocks of eight: docs/benchmarks.md, "Twenty-seventh
+// session".)
 class OrderedSum {
  public:
   OrderedSum(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj, const PairTermColumns& columns,
@@ -297,19 +298,19 @@ class OrderedSum {
   }
 #if defined(__AVX512F__)
   // Pairs k..k+7 (k a multiple of 8: one block), all in contact. Their nine fields are loaded as
-  // vectors and transposed into
-  // one row per pair, [fx fy fz tix tiy tiz tjx tjy], with 24 shuffles, in place of nine scalar
-  // loads and their inserts a pair. A row is i's terms in lanes 0-5 (added under a mask, so that
+  // vectors and transposed into one row per pair, [fx fy fz tix tiy tiz tjx tjy], with 24
+  // shuffles, in place of nine scalar loads and their inserts a pair. A row is i's terms in lanes 0-5 (added under a mask, so that
   // the run's lanes 6 and 7 stay zero); one permute with the tjz column and a sign flip make j's,
   // [-fx -fy -fz tjx tjy tjz 0 0]. Lane for lane these are pair_terms' rows: the same bits.
   [[gnu::always_inline]] void eight(std::size_t k) {
-    const double* const b = columns_.field(0, k);
-    auto at = [b](std::size_t f) __attribute__((always_inline)) { return _mm512_load_pd(b + kernels::kPairBlock * f); };
-    const __m512d t0 = unpack_low(at(0), at(1)), t1 = unpack_high(at(0), at(1));
-    const __m512d t2 = unpack_low(at(2), at(3)), t3 = unpack_high(at(2), at(3));
-    const __m512d t4 = unpack_low(at(4), at(5)), t5 = unpack_high(at(4), at(5));
-    const __m512d t6 = unpack_low(at(6), at(7)), t7 = unpack_high(at(6), at(7));
-    const __m512d last = at(8);
+    using namespace kernels;
+    const double* const b = columns_.slot(k);
+    auto at = [b](ResultField f) __attribute__((always_inline)) { return _mm512_load_pd(b + field_offset(f)); };
+    const __m512d t0 = unpack_low(at(kFx), at(kFy)), t1 = unpack_high(at(kFx), at(kFy));
+    const __m512d t2 = unpack_low(at(kFz), at(kTix)), t3 = unpack_high(at(kFz), at(kTix));
+    const __m512d t4 = unpack_low(at(kTiy), at(kTiz)), t5 = unpack_high(at(kTiy), at(kTiz));
+    const __m512d t6 = unpack_low(at(kTjx), at(kTjy)), t7 = unpack_high(at(kTjx), at(kTjy));
+    const __m512d last = at(kTjz);
     const __m512d u0 = even_quarters(t0, t2), u1 = odd_quarters(t0, t2);
     const __m512d u2 = even_quarters(t1, t3), u3 = odd_quarters(t1, t3);
     const __m512d u4 = even_quarters(t4, t6), u5 = odd_quarters(t4, t6);
@@ -356,8 +357,8 @@ class OrderedSum {
 // tj) into j's row at once, and of its first particle (the force, ti) into a running sum that
 // goes into i's row where i's run of pairs ends. Pairs are keyed (id_i, id_j) with id_i < id_j,
 // so all of i's second-particle terms come before its run: the additions are those of the
-// arrays' sum (add_particle_sums), in its order, with each pair's result fields read once. A form without the branch at a run's end (the
-// row chosen by masks, a scratch row elsewhere) was slower in the engine's steps
+// arrays' sum (add_particle_sums), in its order, with each pair's result fields read once. A
+// form without the branch at a run's end (the row chosen by masks, a scratch row elsewhere) was slower in the engine's steps
 // (docs/benchmarks.md, "Twenty-first session"). The touching pairs mostly come in runs of
 // consecutive rows (in the dense state 25 breaks in 5858 pairs), so the next pair is taken to be
 // the next row and checked against the list by a branch: the loads of a pair's results then wait

@@ -390,7 +390,6 @@ double finish_particles(Kinematics k, const ForceSums& s, std::size_t begin, std
 void add_particle_sums(const std::int32_t* __restrict pi, const std::int32_t* __restrict pj,
                        const double* __restrict results, const std::int32_t* __restrict list, std::size_t count,
                        const ForceSums& k) {
-  using kernels::kPairBlock;
   std::size_t t = 0;
   while (t < count) {
     const auto i = pi[list[t]];
@@ -398,7 +397,7 @@ void add_particle_sums(const std::int32_t* __restrict pi, const std::int32_t* __
     for (; t < count && pi[list[t]] == i; ++t) {
       const auto q = static_cast<std::size_t>(list[t]);
       const double* r = results + kernels::blocked_slot(q);
-      auto field = [r](std::size_t f) { return r[kPairBlock * f]; };
+      auto field = [r](std::size_t f) { return r[kernels::field_offset(f)]; };
       const double fx = field(kernels::kFx), fy = field(kernels::kFy), fz = field(kernels::kFz);
       const auto j = static_cast<std::size_t>(pj[q]);
       k.fx[j] -= fx, k.fy[j] -= fy, k.fz[j] -= fz;

@@ -204,11 +204,6 @@ struct LoopConstants {
 // Pair indices whose law is run later in full batches (see block()).
 using Deferred = std::vector<std::int32_t>;
 
-// Field f of the pairs from k in the blocked history and results (arrays.hpp): the fields of a
-// batch lie kPairBlock values apart from one base, so its twenty loads and stores need two
-// addresses, not twenty pointers, which the loop had to load again for each batch.
-constexpr std::size_t field_offset(std::size_t f) { return kPairBlock * f; }
-
 // One block of width(T) pairs starting at k. With `deferred`, a batch in which only a few pairs
 // touch (the common case while the packing is loose: many candidates, few contacts) gets its
 // overlaps and the N8 reset of the pairs apart, and its touching pairs are appended to
@@ -264,6 +259,9 @@ SWELL_INLINE void block(const ParticleView& p, const Pairs& pairs, const History
     }
   }
   const BodyLanes<T> bi = Tr::body(p, ii, ii_row, radius_i), bj = Tr::body(p, jj, jj_row, radius_j);
+  // The blocked history and results (arrays.hpp): a batch's fields lie kPairBlock values apart
+  // from one base, so its twenty loads and stores need two addresses, not twenty pointers, which
+  // the loop had to load again for each batch.
   double* const hb = h.max_overlap + blocked_slot(k);
   double* const rb = out.fx + blocked_slot(k);
   auto history = [hb](std::size_t f) __attribute__((always_inline)) { return hb + field_offset(f); };

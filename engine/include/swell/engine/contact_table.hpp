@@ -18,16 +18,15 @@ namespace swell {
 class BlockedRows {
  public:
   std::size_t size() const { return rows_; }
-  double& at(std::size_t field, std::size_t q) { return blocks_[kernels::blocked_slot(q) + kernels::kPairBlock * field]; }
-  double at(std::size_t field, std::size_t q) const {
-    return blocks_[kernels::blocked_slot(q) + kernels::kPairBlock * field];
-  }
+  double& at(std::size_t field, std::size_t q) { return blocks_[kernels::blocked_index(q, field)]; }
+  double at(std::size_t field, std::size_t q) const { return blocks_[kernels::blocked_index(q, field)]; }
   std::vector<double> column(std::size_t field) const;                     // the field's values, row by row
   void set_column(std::size_t field, const std::vector<double>& values);  // values.size() == size()
 
  protected:
   void resize_rows(std::size_t n);  // rows past the old size are zero
   void resize_rows_uninitialized(std::size_t n);  // rows past the old size hold anything
+  void assign_zero_rows(std::size_t n);  // n rows, all zero
   // Rows for `from` (old_row_of_each; -1: a new row, zero), carried from `old`.
   void carry_rows_from(const BlockedRows& old, const std::vector<std::int32_t>& from);
   double* blocks() { return blocks_.data(); }

@@ -41,6 +41,9 @@ inline constexpr std::size_t blocked_slot(std::size_t k) {
 // The fields' places in a block, of the history and of the blocked results.
 enum HistoryField : std::size_t { kMaxOverlap, kSlideX, kSlideY, kSlideZ, kRollX, kRollY, kRollZ, kTwistX, kTwistY, kTwistZ };
 enum ResultField : std::size_t { kFx, kFy, kFz, kTix, kTiy, kTiz, kTjx, kTjy, kTjz, kNormalForce };
+// Field f's offset within a block from a pair's slot, and where pair k's value of field f is.
+inline constexpr std::size_t field_offset(std::size_t f) { return kPairBlock * f; }
+inline constexpr std::size_t blocked_index(std::size_t k, std::size_t f) { return blocked_slot(k) + field_offset(f); }
 // Values a blocked store of `rows` pairs holds (whole blocks).
 inline constexpr std::size_t blocked_size(std::size_t rows) {
   return (rows + kPairBlock - 1) / kPairBlock * (kPairBlock * kBlockFields);
@@ -68,29 +71,29 @@ struct PairResultView {
   std::uint8_t *flags;        // ContactFlag bits
 };
 
+// The views of blocked stores: each field pointer at its field's offset (HistoryField,
+// ResultField) from the block storage's start.
 inline HistoryView blocked_history(double* blocks) {
-  constexpr std::size_t B = kPairBlock;
-  return {blocks,         blocks + B,     blocks + 2 * B, blocks + 3 * B, blocks + 4 * B,
-          blocks + 5 * B, blocks + 6 * B, blocks + 7 * B, blocks + 8 * B, blocks + 9 * B};
+  auto f = [blocks](HistoryField n) { return blocks + field_offset(n); };
+  return {f(kMaxOverlap), f(kSlideX), f(kSlideY), f(kSlideZ), f(kRollX),
+          f(kRollY),      f(kRollZ),  f(kTwistX), f(kTwistY), f(kTwistZ)};
 }
 inline PairResultView blocked_results(double* blocks, double* overlap, std::uint8_t* flags) {
-  constexpr std::size_t B = kPairBlock;
-  return {blocks,         blocks + B,     blocks + 2 * B, blocks + 3 * B, blocks + 4 * B, blocks + 5 * B,
-          blocks + 6 * B, blocks + 7 * B, blocks + 8 * B, blocks + 9 * B, overlap,        flags};
+  auto f = [blocks](ResultField n) { return blocks + field_offset(n); };
+  return {f(kFx),  f(kFy),  f(kFz),  f(kTix),         f(kTiy), f(kTiz),
+          f(kTjx), f(kTjy), f(kTjz), f(kNormalForce), overlap, flags};
 }
 // Whether the views' fields are laid out as blocked_history and blocked_results make them.
 inline bool is_blocked(const HistoryView& h) {
-  const double* f[] = {h.max_overlap, h.slide_x, h.slide_y, h.slide_z, h.roll_x,
-                       h.roll_y,      h.roll_z,  h.twist_x, h.twist_y, h.twist_z};
-  for (std::size_t k = 0; k < kBlockFields; ++k)
-    if (f[k] != h.max_overlap + kPairBlock * k) return false;
-  return true;
+  const HistoryView b = blocked_history(h.max_overlap - field_offset(kMaxOverlap));
+  return h.slide_x == b.slide_x && h.slide_y == b.slide_y && h.slide_z == b.slide_z && h.roll_x == b.roll_x &&
+         h.roll_y == b.roll_y && h.roll_z == b.roll_z && h.twist_x == b.twist_x && h.twist_y == b.twist_y &&
+         h.twist_z == b.twist_z;
 }
 inline bool is_blocked(const PairResultView& r) {
-  const double* f[] = {r.fx, r.fy, r.fz, r.tix, r.tiy, r.tiz, r.tjx, r.tjy, r.tjz, r.normal_force};
-  for (std::size_t k = 0; k < kBlockFields; ++k)
-    if (f[k] != r.fx + kPairBlock * k) return false;
-  return true;
+  const PairResultView b = blocked_results(r.fx - field_offset(kFx), r.overlap, r.flags);
+  return r.fy == b.fy && r.fz == b.fz && r.tix == b.tix && r.tiy == b.tiy && r.tiz == b.tiz && r.tjx == b.tjx &&
+         r.tjy == b.tjy && r.tjz == b.tjz && r.normal_force == b.normal_force;
 }
 
 }  // namespace swell::kernels

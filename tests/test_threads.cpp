@@ -13,6 +13,8 @@
 
 using namespace swell;
 using swell_test::expect_bitwise_same;
+using swell_test::expect_bitwise_same_by_id;
+using swell_test::expect_same_sample;
 
 namespace {
 
@@ -95,4 +97,55 @@ TEST(Threads, FusedKicksOnTwoThreadsGiveTheStepsOfOneThread) {
   ASSERT_GT(single.sample().coordination, 4.0);
   const Sample sa = single.sample(), sb = fused.sample();
   EXPECT_EQ(std::memcmp(&sa.pressure, &sb.pressure, sizeof(double)), 0);
+}
+
+TEST(Threads, OwnerSplitGivesTheBitsOfOneThreadWhereverItSplits) {
+  // Below kSplitPairs pairs two threads take the owner split (each its own particles' rows, its
+  // first particles' pairs), whose sums add in the order of one thread's. Forced on, with thread
+  // 0's share of the work fixed at 0.3 and 0.7 (so the split falls elsewhere), and as chosen by
+  // the measured step times (which switches between the modes at rebuilds), every chunk of 97
+  // fused steps must end bitwise where one thread's does; the particles are kept in id order on
+  // two threads and in cell order on one, so they are compared by id.
+  const Config c = small_fast_growth();
+  Simulation one(c), low(c), high(c), measured(c);
+  low.set_threads(2), high.set_threads(2), measured.set_threads(2);
+  low.set_owner_split(Simulation::OwnerSplit::Always, 0.3);
+  high.set_owner_split(Simulation::OwnerSplit::Always, 0.7);
+  while (!one.finished()) {
+    ASSERT_LT(one.step_count(), kStepCap) << "the run does not finish";
+    one.advance(97);
+    for (Simulation* s : {&low, &high, &measured}) {
+      s->advance(97);
+      ASSERT_EQ(s->step_count(), one.step_count());
+      expect_bitwise_same_by_id(one.particles(), s->particles());
+      if (HasFatalFailure()) return;
+    }
+  }
+  ASSERT_GT(one.sample().coordination, 4.0);
+  // Most steps had enough pairs for the rows (from n/4 of them) and so for the split.
+  EXPECT_GT(low.owner_steps(), one.step_count() / 2);
+  EXPECT_GT(high.owner_steps(), one.step_count() / 2);
+  for (Simulation* s : {&low, &high, &measured}) expect_same_sample(one.sample(), s->sample());
+}
+
+TEST(Threads, OwnerSplitRunContinuedFromItsExportedStateIsBitwiseTheSame) {
+  // A state exported from an owner-split run (what a checkpoint holds), continued on two threads
+  // split again, must end bitwise where the uninterrupted run ends.
+  const Config c = small_fast_growth();
+  Simulation whole(c), first(c);
+  for (Simulation* s : {&whole, &first}) s->set_threads(2), s->set_owner_split(Simulation::OwnerSplit::Always);
+  while (first.volume_fraction() < 0.45) {
+    ASSERT_LT(first.step_count(), kStepCap) << "the run does not reach nu = 0.45";
+    first.advance(97);
+  }
+  ASSERT_GT(first.owner_steps(), 0);
+  Simulation rest = Simulation::from_state(c, first.kernel(), first.export_state());
+  rest.set_threads(2);
+  rest.set_owner_split(Simulation::OwnerSplit::Always);
+  while (whole.step_count() < first.step_count()) whole.advance(first.step_count() - whole.step_count());
+  while (!whole.finished()) whole.advance(97);
+  while (!rest.finished()) rest.advance(97);
+  ASSERT_EQ(whole.step_count(), rest.step_count());
+  ASSERT_GT(rest.owner_steps(), 0);
+  expect_bitwise_same_by_id(whole.particles(), rest.particles());
 }

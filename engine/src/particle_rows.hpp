@@ -446,6 +446,22 @@ inline std::size_t rows_ordered_sum_stored(const std::int32_t* __restrict pi, co
   return in_contact;
 }
 
+// The second-particle terms alone (minus the force, the torque tj: pair_terms' `second`, which
+// the ordered sum adds at the same place) of the pairs `slots` (in key order) that touch, each
+// into its second particle's row. The owner split of two threads (Simulation::contact_sum)
+// adds with it the terms that the first part's pairs owe the second part's rows, before the
+// second part's own sum: each such row then gets its additions in key order, as from the sum
+// over all pairs.
+inline void rows_add_second_terms(const std::int32_t* __restrict pj, const double* __restrict results,
+                                  const std::uint8_t* __restrict flags, std::uint8_t touching,
+                                  const std::int32_t* __restrict slots, std::size_t count, double* __restrict rows) {
+  const PairTermColumns columns{results};
+  for (std::size_t u = 0; u < count; ++u) {
+    const auto q = static_cast<std::size_t>(slots[u]);
+    if (flags[q] & touching) pair_terms(columns, q).second.add_to(rows + 8 * static_cast<std::size_t>(pj[q]));
+  }
+}
+
 // Particles::resync_inverses on the rows, right after a growth step's first half: the masses
 // are those that step gives (grown_mass), as the arrays' resync reads them.
 inline void rows_resync_inverses(double* __restrict P, std::size_t begin, std::size_t end, double density) {

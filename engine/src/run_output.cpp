@@ -297,6 +297,7 @@ void RunOutput::finish(const Simulation& sim, const Sample& last, const std::str
     h5::write_attribute(s.get(), "samples", static_cast<std::int64_t>(samples_));
     h5::write_attribute(s.get(), "pair_list_builds", static_cast<std::int64_t>(sim.pair_list_builds()));
     h5::write_attribute(s.get(), "neighbor_list_builds", static_cast<std::int64_t>(sim.neighbor_list_builds()));
+    h5::write_attribute(s.get(), "split_steps", static_cast<std::int64_t>(sim.owner_steps()));
     h5::write_attribute(s.get(), "volume_fraction", last.volume_fraction);
     h5::write_attribute(s.get(), "void_ratio", last.void_ratio);
     h5::write_attribute(s.get(), "pressure", last.pressure);

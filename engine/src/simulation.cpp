@@ -6,13 +6,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <iterator>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <xsimd/xsimd.hpp>
+#if defined(__AVX2__)
+#include <x86intrin.h>
+#endif
 
 #include "particle_rows.hpp"
 #include "swell/engine/random.hpp"
@@ -148,7 +153,16 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool r
   if (neighbors_due(from_cells, skin)) {
     // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
     // particle are close in memory. Ids, history and results follow by key.
-    if (steps_ >= next_reorder_step_) {
+    if (threads_ >= 2 && pairs_.size() < split_pairs_) {
+      // The owner split needs memory index = id (choose_owner_split); pairs sorted by key then
+      // run in memory order too, and ids, set on the lattice, stay close in space.
+      if (!in_id_order()) {
+        std::vector<std::int32_t> order(particles_.size());
+        for (std::size_t k = 0; k < order.size(); ++k) order[static_cast<std::size_t>(particles_.id[k])] = static_cast<std::int32_t>(k);
+        particles_.permute(order);
+        ++reorders_;
+      }
+    } else if (steps_ >= next_reorder_step_) {
       CellList cells;
       cells.build(particles_.x.data(), particles_.y.data(), particles_.z.data(), particles_.size(), box,
                   2.0 * r_max * (1.0 + config_.neighbor.skin));
@@ -168,6 +182,7 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool r
   // filtered pairs are in key order here.
   const KeyedRows old_rows{old_keys_, old_by_key_};
   old_row_of_each(old_rows, pairs_.rows(), old_row_);
+  choose_owner_split();
   if (contacts_first_) {
     front_.resize(pairs_.size());
     std::size_t touching = 0;
@@ -200,6 +215,111 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool r
   if (history_keyed_apart_) forget_zeroed_pairs();  // the rows came from elsewhere
   history_keys_.clear();
   history_keyed_apart_ = false;
+  owner_lists();
+}
+
+bool Simulation::owner_wanted() const {
+#if defined(__AVX2__)
+  return threads_ >= 2 && owner_mode_ != OwnerSplit::Never && particle_rows_ && kernel_ != KernelKind::Reference &&
+         uses_packed_copy() &&
+         pairs_.size() < split_pairs_ && particles_.size() >= 16;
+#else
+  return false;
+#endif
+}
+
+bool Simulation::in_id_order() const {
+  for (std::size_t k = 0; k < particles_.size(); ++k)
+    if (particles_.id[k] != static_cast<std::int32_t>(k)) return false;
+  return true;
+}
+
+void Simulation::choose_owner_split() {
+  const std::size_t n = particles_.size(), m = pairs_.size();
+  // Which mode the next interval between rebuilds takes, by the measured step times of both.
+  const bool wanted = owner_wanted() && in_id_order();
+  if (split_measured_) split_chooser_.note(owner_active_, split_steps_, split_cycles_);
+  split_steps_ = split_cycles_ = 0;
+  split_measured_ = wanted;
+  owner_active_ = wanted && (owner_mode_ == OwnerSplit::Always || split_chooser_.choose());
+  owner_particles_ = n, owner_boundary_ = m;
+  if (!owner_active_) return;
+  // A step's work by first particle, in units of one particle's first half: a pair that touched
+  // in the last step costs the law and its sum (about six), one apart its listing. The pairs
+  // are in key order here, and a first particle's index is its id.
+  constexpr double kTouchingCost = 6.0, kApartCost = 0.5;
+  std::vector<double> work(n, 1.0);
+  const std::int32_t* first = pairs_.first().data();
+  double total = static_cast<double>(n);
+  for (std::size_t b = 0; b < m; ++b) {
+    const bool touched = old_row_[b] >= 0 && (results_.flags[static_cast<std::size_t>(old_row_[b])] & kernels::kTouching);
+    const double w = touched ? kTouchingCost : kApartCost;
+    work[static_cast<std::size_t>(first[b])] += w;
+    total += w;
+  }
+  // Thread 0's share of the estimated work: where the threads took unequal time for their
+  // estimates since the last choice (the two cores of a shared machine need not be equally fast,
+  // and thread 1 pays for what crosses between them), the share moves halfway to what would have
+  // evened them out. Only the split follows the clock; no result depends on it.
+  if (fixed_share_ > 0.0) owner_share_ = fixed_share_;
+  else if (owner_work_[0] > 0.0 && owner_work_[1] > 0.0 && owner_busy_[0].cycles > 0 && owner_busy_[1].cycles > 0) {
+    const double c0 = static_cast<double>(owner_busy_[0].cycles) / owner_work_[0];
+    const double c1 = static_cast<double>(owner_busy_[1].cycles) / owner_work_[1];
+    owner_share_ = std::clamp(0.5 * owner_share_ + 0.5 * c1 / (c0 + c1), 0.2, 0.8);
+  }
+  std::size_t h = 0;
+  for (double left = 0.0; h < n && left + work[h] <= owner_share_ * total; ++h) left += work[h];
+  h = std::clamp<std::size_t>(8 * ((h + 4) / 8), 8, n - 8);  // whole blocks of the first half's pairs
+  owner_particles_ = h;
+  owner_work_[0] = std::accumulate(work.begin(), work.begin() + static_cast<std::ptrdiff_t>(h), 0.0);
+  owner_work_[1] = total - owner_work_[0];
+  owner_busy_[0].cycles = owner_busy_[1].cycles = 0;
+  owner_boundary_ = static_cast<std::size_t>(std::lower_bound(first, first + m, static_cast<std::int32_t>(h)) - first);
+}
+
+void Simulation::owner_lists() {
+  owner_second_.clear();
+  owner_cross_.clear();
+  if (!owner_active_) return;
+  const std::size_t n = particles_.size(), h = owner_particles_;
+  const std::int32_t* second = pairs_.second().data();
+  // The first part's pairs are stored in slots [0, owner_boundary_) (PairList::arrange).
+  owner_second_.assign(second, second + pairs_.size());
+  for (std::size_t q = 0; q < owner_boundary_; ++q)
+    if (static_cast<std::size_t>(second[q]) >= h) owner_second_[q] = static_cast<std::int32_t>(n);
+  const KeyedRows rows = pairs_.rows();
+  for (std::size_t k = 0; k < owner_boundary_; ++k) {
+    const std::size_t q = rows.row(k);
+    if (static_cast<std::size_t>(second[q]) >= h) owner_cross_.push_back(static_cast<std::int32_t>(q));
+  }
+}
+
+void Simulation::refresh_split() {
+  const bool want = owner_wanted();
+  if (want && !in_id_order()) rebuild_pairs(true);  // re-orders the particles by id
+  else if (want != owner_active_ || !pairs_.arranged_for(part_boundary())) rebuild_pairs(false);
+}
+
+void Simulation::set_threads(int threads) {
+  threads_ = threads < 1 ? 1 : threads;
+  refresh_split();
+}
+
+void Simulation::set_owner_split(OwnerSplit mode, double share) {
+  owner_mode_ = mode;
+  fixed_share_ = share > 0.0 && share < 1.0 ? share : 0.0;
+  if (owner_wanted()) rebuild_pairs(!in_id_order());  // the split chosen anew
+  else refresh_split();
+}
+
+void Simulation::set_particle_rows(bool on) {
+  particle_rows_ = on;
+  refresh_split();
+}
+
+void Simulation::set_kernel(KernelKind kernel) {
+  kernel_ = kernel;
+  refresh_split();
 }
 
 void Simulation::forget_zeroed_pairs() {
@@ -426,6 +546,15 @@ std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
   return {std::min(n, 8 * (blocks * tt / tn)), std::min(n, 8 * (blocks * (tt + 1) / tn))};
 }
 
+// The owner split's clock (Simulation::owner_busy_), which exists only where it does.
+std::uint64_t cycle_stamp() {
+#if defined(__AVX2__)
+  return __rdtsc();
+#else
+  return 0;
+#endif
+}
+
 // The overlap limit test on both parts' largest overlaps, false for a NaN (which std::max could drop).
 bool within_limit(const double (&largest)[2], double limit) { return largest[0] <= limit && largest[1] <= limit; }
 
@@ -465,10 +594,11 @@ void Simulation::compute_forces(double dt) {
 
 void Simulation::set_split_pairs(std::size_t min_pairs) {
   split_pairs_ = min_pairs;
-  if (!pairs_.arranged_for(part_boundary())) rebuild_pairs(false);
+  refresh_split();
 }
 
 std::size_t Simulation::part_boundary() const {
+  if (owner_active_) return owner_boundary_;
   const std::size_t m = pairs_.size();
   return m < split_pairs_ ? m : std::min(m, 8 * ((m + 15) / 16));  // half, at a batch boundary
 }
@@ -478,7 +608,7 @@ void Simulation::prepare_parts() {
   for (auto* lists : {&touching_, &touching_by_key_})
     for (auto& list : *lists)
       if (list.size() < m + kernels::kTouchingListSlack) list.resize(m + kernels::kTouchingListSlack);
-  if (part_boundary() < m && part_sums_.size() != 6 * n) part_sums_.assign(6 * n, 0.0);
+  if (part_boundary() < m && !owner_active_ && part_sums_.size() != 6 * n) part_sums_.assign(6 * n, 0.0);
   if (uses_packed_copy()) packed_.resize(kernels::kPackedStride * n);
 }
 
@@ -498,7 +628,8 @@ kernels::ParticleView Simulation::kernel_view() const {
 
 bool Simulation::rows_apply() const {
 #if defined(__AVX2__)
-  return particle_rows_ && kernel_ != KernelKind::Reference && uses_packed_copy() && part_boundary() == pairs_.size();
+  return particle_rows_ && kernel_ != KernelKind::Reference && uses_packed_copy() &&
+         (part_boundary() == pairs_.size() || owner_active_);
 #else
   return false;
 #endif
@@ -509,7 +640,7 @@ void Simulation::import_rows() {
   const std::size_t n = p.size();
   packed_.resize(kernels::kPackedStride * n);
   kernels::pack_particles(p.view(), n, packed_.data());
-  force_rows_.assign(8 * n, 0.0);
+  force_rows_.assign(8 * (n + 1), 0.0);  // row n: the owner split's spare (owner_second_)
   for (std::size_t i = 0; i < n; ++i) {
     packed_[12 * i + 10] = p.inv_mass[i];
     packed_[12 * i + 11] = p.inv_inertia[i];
@@ -548,7 +679,12 @@ void Simulation::export_rows() {
 }
 
 double Simulation::contact_part(double dt, int part, const kernels::ParticleView& particles) {
-  Particles& p = particles_;
+  const double largest = contact_kernel(dt, part, particles);
+  contact_sum(part);
+  return largest;
+}
+
+double Simulation::contact_kernel(double dt, int part, const kernels::ParticleView& particles) {
   const std::size_t m = pairs_.size(), boundary = part_boundary();
   const std::size_t begin = part == 0 ? 0 : boundary, end = part == 0 ? boundary : m;
   if (begin == end) return 0.0;
@@ -564,7 +700,21 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
                                                                        : kernels::SimdArch::Best;
     kernels::contact_loop_simd(arch, particles, pairs, history, results, begin, end, box, config_.contact, dt);
   }
-  const double largest = largest_overlap(results.overlap, begin, end);
+  return largest_overlap(results.overlap, begin, end);
+}
+
+void Simulation::contact_sum(int part) {
+  Particles& p = particles_;
+  const std::size_t m = pairs_.size(), boundary = part_boundary();
+  const std::size_t begin = part == 0 ? 0 : boundary, end = part == 0 ? boundary : m;
+  const kernels::PairResultView results = results_.view();
+#if defined(__AVX2__)
+  // The owner split's second part: first the terms the first part's pairs owe its rows.
+  if (owner_active_ && rows_current_ && part == 1)
+    particle_rows::rows_add_second_terms(pairs_.second().data(), results.fx, results.flags, kernels::kTouching,
+                                         owner_cross_.data(), owner_cross_.size(), force_rows_.data());
+#endif
+  if (begin == end) return;
   // Pairs apart have zero results and are left out: most candidates of a loose packing do not touch.
   const auto p_index = static_cast<std::size_t>(part);
   std::int32_t* touching = touching_[p_index].data();
@@ -572,19 +722,22 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
   const std::size_t front_end = std::clamp(pairs_.front_end(part), begin, end);
 #if defined(__AVX2__)
   const kernels::PairResultView& r = results;
+  // Under the owner split the first part's pairs add nothing to the second part's rows here.
+  const std::int32_t* second =
+      owner_active_ && part == 0 && rows_current_ ? owner_second_.data() : pairs_.second().data();
   // Where nearly all of the front's pairs touch, the sum walks them as stored and merges the
   // touching pairs behind the front in as it goes. Either form gives the same bits; the share
   // only chooses the faster, and where it was high in the last step only the pairs behind the
   // front are listed.
   auto stored = [&](const std::int32_t* behind, std::size_t behind_count) {
-    const std::size_t in_front = rows_ordered_sum_stored(pairs_.first().data(), pairs_.second().data(), r.fx, r.flags,
+    const std::size_t in_front = rows_ordered_sum_stored(pairs_.first().data(), second, r.fx, r.flags,
                                                          kernels::kTouching, begin, front_end, behind, behind_count,
                                                          pairs_.key_rank().data(), force_rows_.data());
     sum_as_stored_[p_index] = 8 * in_front >= 7 * (front_end - begin);
   };
   if (rows_current_ && sum_as_stored_[p_index]) {
     stored(touching, kernels::list_touching(results.flags, front_end, end, touching));
-    return largest;
+    return;
   }
 #endif
   const std::size_t count = kernels::list_touching(results.flags, begin, end, touching);
@@ -594,7 +747,7 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
         static_cast<std::size_t>(std::lower_bound(touching, touching + count, front_end) - touching);
     if (8 * in_front >= 7 * (front_end - begin)) {
       stored(touching + in_front, count - in_front);
-      return largest;
+      return;
     }
   }
 #endif
@@ -604,13 +757,14 @@ double Simulation::contact_part(double dt, int part, const kernels::ParticleView
                                           touching_by_key_[p_index].data());
 #if defined(__AVX2__)
   if (rows_current_) {
-    rows_ordered_sum(pairs_.first().data(), pairs_.second().data(), r.fx, list, count, force_rows_.data());
-    return largest;
+    rows_ordered_sum(pairs_.first().data(), second, r.fx, list, count, force_rows_.data());
+    return;
   }
 #endif
-  const ForceSums sums = part == 0 ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
+  // Under the owner split on the arrays (one thread: the forces of a state, compute_forces),
+  // the second part follows the first into F and q, which is the key order of all pairs.
+  const ForceSums sums = part == 0 || owner_active_ ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
   add_particle_sums(pairs_.first().data(), pairs_.second().data(), results.fx, list, count, sums);
-  return largest;
 }
 
 void Simulation::add_contact_forces(double dt) {
@@ -620,7 +774,7 @@ void Simulation::add_contact_forces(double dt) {
   if (view.packed) kernels::pack_particles(view, particles_.size(), packed_.data());
   const double largest[2] = {contact_part(dt, 0, view), contact_part(dt, 1, view)};
   if (!within_limit(largest, config_.safety.max_overlap * min_radius_)) check_overlaps();
-  if (part_boundary() < pairs_.size())
+  if (part_boundary() < pairs_.size() && !owner_active_)
     finish_particles<true, false>(Kinematics(particles_), scratch_sums(part_sums_, particles_.size()), 0,
                                   particles_.size(), 0.0);
 }
@@ -747,6 +901,7 @@ void Simulation::throw_non_finite(std::int64_t step, double time) const {
 
 void Simulation::take_step(bool defer_kick) {
   if (phase_ == Phase::Done) return;
+  const std::uint64_t step_start = threads_ >= 2 ? cycle_stamp() : 0;  // for split_chooser_
   check_particles();
   double dt = next_dt();
   const double left = phase_time_left();
@@ -811,7 +966,7 @@ void Simulation::take_step(bool defer_kick) {
     if (rows_current_) return defer ? 0.0 : rows_kick(packed_.data(), force_rows_.data(), begin, end, half);
 #endif
     const Kinematics k(p);
-    const bool sums = part_boundary() < pairs_.size();
+    const bool sums = part_boundary() < pairs_.size() && !owner_active_;
     if (defer) return sums ? finish_particles<true, false>(k, scratch_sums(part_sums_, n), begin, end, half) : 0.0;
     return sums ? finish_particles<true, true>(k, scratch_sums(part_sums_, n), begin, end, half)
                 : finish_particles<false, true>(k, ForceSums{}, begin, end, half);
@@ -843,14 +998,20 @@ void Simulation::take_step(bool defer_kick) {
     if (pack) kernels::pack_particles(p.view(), c, e, packed_.data());
     return f;
   };
+  // The owner split gives each thread its own particles' rows (choose_owner_split).
+  const bool owners = owner_active_ && threads > 1;
   auto body = [&](int t, int count) {
-    const auto [begin, end] = share(n, t, count);
+    const auto [begin, end] = owners ? (t == 0 ? std::pair<std::size_t, std::size_t>{0, owner_particles_}
+                                                : std::pair<std::size_t, std::size_t>{owner_particles_, n})
+                                     : share(n, t, count);
     const Kinematics before(p);  // a rebuild re-orders (and so re-allocates) the arrays
     // In chunks that fit L1 together, so that the packing reads what the kick just wrote.
     FirstHalf mine;
+    std::uint64_t stamp = owners ? cycle_stamp() : 0, busy = 0;
     for (std::size_t c = begin; c < end; c += kKickChunk)
       mine.add(first_half(before, c, std::min(end, c + kKickChunk)));
     first_of[t] = mine;
+    if (owners) busy += cycle_stamp() - stamp;
 #pragma omp barrier
     // Every thread combines the same partial results in the same order and so decides alike.
     FirstHalf all;
@@ -891,7 +1052,18 @@ void Simulation::take_step(bool defer_kick) {
       if (failure) return;
     }
     const kernels::ParticleView view = kernel_view();
-    for (int part = t; part < kParts; part += count) largest_of[part] = contact_part(dt, part, view);
+    if (owners) stamp = cycle_stamp();
+    for (int part = t; part < kParts; part += count) largest_of[part] = contact_kernel(dt, part, view);
+    if (owners) busy += cycle_stamp() - stamp;
+    if (owner_active_ && count > 1) {
+#pragma omp barrier
+    }
+    if (owners) stamp = cycle_stamp();
+    for (int part = t; part < kParts; part += count) contact_sum(part);
+    if (owners) owner_busy_[t].cycles += busy + (cycle_stamp() - stamp);
+    if (owners && t == 0) ++owner_steps_;
+    // The rows' deferred second half has nothing to do: the join is the step's last barrier.
+    if (defer && rows_current_) return;
 #pragma omp barrier
     if (!within_limit(largest_of, config_.safety.max_overlap * smallest)) return;  // check_overlaps() below decides
     check_of[t] = second_half(begin, end);
@@ -928,6 +1100,7 @@ void Simulation::take_step(bool defer_kick) {
   if (defer) kick_owed_ = true, owed_half_ = half;  // its check comes with the next first half
   if (!std::isfinite(check) && rows_current_) export_rows();
   if (!std::isfinite(check)) throw_non_finite();
+  if (split_measured_) split_cycles_ += cycle_stamp() - step_start, ++split_steps_;
   if (last) advance_phase();
 }
 

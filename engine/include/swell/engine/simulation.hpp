@@ -13,6 +13,7 @@
 #include "swell/engine/observables.hpp"
 #include "swell/engine/pair_list.hpp"
 #include "swell/engine/particles.hpp"
+#include "swell/engine/split_chooser.hpp"
 
 namespace swell {
 
@@ -52,11 +53,22 @@ class Simulation {
  public:
   explicit Simulation(Config config, KernelKind kernel = KernelKind::Simd);
   KernelKind kernel() const { return kernel_; }
-  void set_kernel(KernelKind kernel) { kernel_ = kernel; }
+  void set_kernel(KernelKind kernel);
   // OpenMP threads for a step. A step whose pairs are split in two parts (see set_split_pairs)
   // runs each part, and its share of the particle loops, on its own thread; results are bitwise
-  // the same for any thread count. A step with one part runs on one thread.
-  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  // the same for any thread count. Below kSplitPairs pairs, two or more threads split the
+  // particles between two threads by id (the owner split: each thread's first half step, law
+  // and sums on its own particles' rows, in the same order as one thread's sum, so the same
+  // bits), where the particles are kept in rows; the particles are then kept in id order.
+  // Otherwise a step with one part runs on one thread.
+  void set_threads(int threads);
+  // For tests and benchmarks: whether two or more threads take the owner split where it applies
+  // by the measured step times of both modes (Measured, the default: split_chooser.hpp), Always
+  // or Never; and, with 0 < share < 1, thread 0's fixed share of the estimated work instead of
+  // the measured balance. No result depends on either. owner_steps() counts the steps split so.
+  enum class OwnerSplit { Measured, Always, Never };
+  void set_owner_split(OwnerSplit mode, double share = 0.0);
+  std::int64_t owner_steps() const { return owner_steps_; }
   // Pair lists of at least `min_pairs` pairs are split into two parts, each summed into its own
   // set of forces, the two sets added per particle. This changes the order of the force sums,
   // so results depend on it (round-off only); kSplitPairs is the default of every run. Each
@@ -73,7 +85,7 @@ class Simulation {
   // kernel reads the rows (from n/4 candidate pairs, the SIMD kernels), on one part of the pairs,
   // in builds for AVX2 or better; it is on by default. The arithmetic is the same operation for
   // operation: no result depends on it. row_steps() counts the steps it applied to.
-  void set_particle_rows(bool on) { particle_rows_ = on; }
+  void set_particle_rows(bool on);
   std::int64_t row_steps() const { return row_steps_; }
   static constexpr std::size_t kSplitPairs = 50000;
   int threads() const { return threads_; }
@@ -186,12 +198,28 @@ class Simulation {
   void compute_forces(double dt);      // B1/B2 from the current velocities, then contacts
   void add_contact_forces(double dt);  // the contact kernel and the ordered sum into F, q
   std::size_t part_boundary() const;   // first pair of the second part (the pair count: one part)
+  // The owner split (set_threads): whether this configuration wants it (two threads, rows, a
+  // short pair list), whether the particles are in id order (memory index = id), which it
+  // needs, and rebuild_pairs()' choice of the split for the pairs just filtered, in key order:
+  // the particles [0, owner_particles_) and the pairs of first particles among them go to
+  // thread 0, at about half of an estimated step's work each (owner_lists() then lists what the
+  // arranged pairs need). refresh_split() rebuilds the lists after a setter changed the wish.
+  bool owner_wanted() const;
+  bool in_id_order() const;
+  void choose_owner_split();
+  void owner_lists();
+  void refresh_split();
   void prepare_parts();                // sizes the touching lists, part sums and packed copy
   bool uses_packed_copy() const;       // whether the kernel reads the particles packed (packed.hpp)
   kernels::ParticleView kernel_view() const;  // with the packed copy when the kernel uses it
   // The kernel on part 0 or 1 of the pairs and their ordered sum into F, q (part 0) or
   // part_sums_ (part 1). Returns the part's largest overlap.
   double contact_part(double dt, int part, const kernels::ParticleView& particles);
+  // contact_part in its two halves: the kernel on the part's pairs (returns their largest
+  // overlap), then their ordered sum. Under the owner split the second part's sum reads results
+  // of the first part's pairs (owner_cross_), so every kernel comes before every sum.
+  double contact_kernel(double dt, int part, const kernels::ParticleView& particles);
+  void contact_sum(int part);
   void check_overlaps() const;         // safety.max_overlap, pair by pair; throws NumericalError
   double volume_fraction_in(const std::vector<std::size_t>& by_id) const;  // by_id: index_by_id()
   bool damping_on() const;
@@ -245,6 +273,31 @@ class Simulation {
   std::array<std::vector<std::int32_t>, kParts> touching_by_key_;  // the same in key order, when they differ
   std::array<bool, kParts> sum_as_stored_{};  // whether at least 7/8 of each part's front touched last step
   aligned_vector<double> part_sums_;  // the second part's F and q sums: fx, fy, fz, tx, ty, tz, n each
+  // The owner split (set_threads). Thread 0 owns the rows of particles [0, owner_particles_)
+  // and sums the first part (its first particles' pairs) with owner_second_: the second
+  // particles as pairs().second(), but row n (a spare row past the particles, never read)
+  // for those of thread 1. Thread 1 first adds those pairs' second-particle terms, owner_cross_
+  // (their slots, in key order), then sums the second part.
+  bool owner_active_ = false;
+  std::size_t owner_particles_ = 0, owner_boundary_ = 0;
+  aligned_vector<std::int32_t> owner_second_;
+  std::vector<std::int32_t> owner_cross_;
+  // The balance of the split: thread 0's share of the estimated work, the estimates of the last
+  // choice, and each thread's busy time since then (time-stamp counter), a cache line each.
+  double owner_share_ = 0.5, fixed_share_ = 0.0;
+  OwnerSplit owner_mode_ = OwnerSplit::Measured;
+  std::int64_t owner_steps_ = 0;
+  double owner_work_[kParts] = {0.0, 0.0};
+  struct alignas(64) BusyCycles {
+    std::uint64_t cycles = 0;
+  };
+  BusyCycles owner_busy_[kParts];
+  // One thread or the owner split, chosen at each rebuild from the step times of both
+  // (split_chooser.hpp) while the split is wanted (split_measured_), and this interval's steps
+  // and cycles so far.
+  SplitChooser split_chooser_;
+  bool split_measured_ = false;
+  std::uint64_t split_steps_ = 0, split_cycles_ = 0;
   std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
   bool history_keyed_apart_ = false;
   std::int64_t next_reorder_step_ = 0, reorders_ = 0;

@@ -8,6 +8,8 @@
 //    Simulation::kSplitPairs), so that the threads:2 runs of a small state use two threads.
 //    SWELL_PARTICLE_ROWS=0 keeps the particles in the arrays (Simulation::set_particle_rows),
 //    for comparing one binary both ways (bench/ab_steps.sh with a wrapper script).
+//    SWELL_OWNER_SPLIT=always|never|measured sets Simulation::set_owner_split for threads:2
+//    (default measured: the split or one thread, whichever the step times favour).
 //    SWELL_STEP_MIN_TIME=S runs each repetition of a state's step for S seconds (default 1),
 //    for the many short repetitions of bench/ab_min.sh.
 // Run: build/bench/bench_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
@@ -66,6 +68,12 @@ void BM_StepState(benchmark::State& state, std::string path, KernelKind kernel, 
   sim.set_threads(threads);
   if (const char* split = std::getenv("SWELL_SPLIT_PAIRS")) sim.set_split_pairs(std::strtoull(split, nullptr, 10));
   if (const char* rows = std::getenv("SWELL_PARTICLE_ROWS")) sim.set_particle_rows(std::string(rows) != "0");
+  if (const char* split = std::getenv("SWELL_OWNER_SPLIT")) {
+    const std::string mode = split;
+    sim.set_owner_split(mode == "always"  ? Simulation::OwnerSplit::Always
+                        : mode == "never" ? Simulation::OwnerSplit::Never
+                                          : Simulation::OwnerSplit::Measured);
+  }
   run_steps(state, sim);
   state.SetLabel(std::filesystem::path(path).stem().string() + " " + kernel_name(kernel));
   const Sample s = sim.sample();
@@ -73,6 +81,7 @@ void BM_StepState(benchmark::State& state, std::string path, KernelKind kernel, 
   state.counters["nu"] = s.volume_fraction;
   state.counters["contacts"] = static_cast<double>(s.contacts);
   state.counters["pairs"] = static_cast<double>(sim.pairs().size());
+  state.counters["split"] = static_cast<double>(sim.owner_steps()) / static_cast<double>(state.iterations());
 }
 
 // Time per particle-step at nu = 0.64 for N = 1728 copies^3 (copies = 1, 2, 4).

@@ -240,6 +240,7 @@ void Simulation::choose_owner_split() {
   const bool wanted = owner_wanted() && in_id_order();
   if (split_measured_) split_chooser_.note(owner_active_, split_steps_, split_cycles_);
   split_steps_ = split_cycles_ = 0;
+  split_settling_ = SplitChooser::kSettlingSteps;
   split_measured_ = wanted;
   owner_active_ = wanted && (owner_mode_ == OwnerSplit::Always || split_chooser_.choose());
   owner_particles_ = n, owner_boundary_ = m;
@@ -1100,7 +1101,10 @@ void Simulation::take_step(bool defer_kick) {
   if (defer) kick_owed_ = true, owed_half_ = half;  // its check comes with the next first half
   if (!std::isfinite(check) && rows_current_) export_rows();
   if (!std::isfinite(check)) throw_non_finite();
-  if (split_measured_) split_cycles_ += cycle_stamp() - step_start, ++split_steps_;
+  // The interval's first steps (this rebuild's, and those that move the particles' rows to the
+  // core of the new mode) measure the change, not the mode.
+  if (split_measured_ && split_settling_ > 0) --split_settling_;
+  else if (split_measured_) split_cycles_ += cycle_stamp() - step_start, ++split_steps_;
   if (last) advance_phase();
 }
 

@@ -297,6 +297,7 @@ class Simulation {
   // and cycles so far.
   SplitChooser split_chooser_;
   bool split_measured_ = false;
+  int split_settling_ = 0;  // steps of the interval still to pass unmeasured
   std::uint64_t split_steps_ = 0, split_cycles_ = 0;
   std::vector<std::uint64_t> history_keys_;  // keys of history_ rows while history_keyed_apart_
   bool history_keyed_apart_ = false;

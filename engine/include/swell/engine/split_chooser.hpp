@@ -15,6 +15,10 @@ class SplitChooser {
  public:
   static constexpr int kFirstRetry = 4, kLongestRetry = 64;
   static constexpr std::uint64_t kFewestSteps = 4;  // an interval shorter than this measures nothing
+  // Steps at the start of an interval that its measurement leaves out: the first takes the
+  // rebuild, and the first steps after a change of mode move the particles' rows between the
+  // cores (a first split measured at 2.3 times the one-thread step, and then at 0.8 times).
+  static constexpr int kSettlingSteps = 2;
 
   // The steps of the interval that ends now, in the mode chosen for it, and their cycles.
   void note(bool owner, std::uint64_t steps, std::uint64_t cycles) {

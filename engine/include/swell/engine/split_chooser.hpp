@@ -2,8 +2,10 @@
 // Chooses between a step on one thread and the owner split of two (Simulation::set_threads),
 // which give the same bits, by the time a step took in each. Which is faster depends on the
 // machine of the moment: on this project's shared two-vCPU machine a cache line went from one
-// core to the other and back in 152 ns in one hour and in 575 ns the next, and the split's
-// dense step went from 0.75 to 1.8 times the one-thread step with it. So each mode's cost is
+// core to the other and back in 152-180 ns in one hour and in 575-740 ns in another, and the
+// split's dense step went from 0.7 to 1.8 times the one-thread step with it (docs/benchmarks.md,
+// "Thirty-first session"); the rate-0.2 run forced to split took 1.6 times as long as with the
+// split never taken, then, minutes later, 10.5 s, as long as that. So each mode's cost is
 // measured where the run is, the faster kept, and the other tried again now and then: after
 // `kFirstRetry` intervals, twice as many after each retry that lost, up to `kLongestRetry`.
 #include <algorithm>

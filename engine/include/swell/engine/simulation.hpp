@@ -59,8 +59,9 @@ class Simulation {
   // the same for any thread count. Below kSplitPairs pairs, two or more threads split the
   // particles between two threads by id (the owner split: each thread's first half step, law
   // and sums on its own particles' rows, in the same order as one thread's sum, so the same
-  // bits), where the particles are kept in rows; the particles are then kept in id order.
-  // Otherwise a step with one part runs on one thread.
+  // bits), where the particles are kept in rows; the particles are then kept in id order. The
+  // run measures the step times of the split and of one thread as it goes and keeps the faster
+  // (split_chooser.hpp). Otherwise a step with one part runs on one thread.
   void set_threads(int threads);
   // For tests and benchmarks: whether two or more threads take the owner split where it applies
   // by the measured step times of both modes (Measured, the default: split_chooser.hpp), Always
@@ -201,9 +202,11 @@ class Simulation {
   // The owner split (set_threads): whether this configuration wants it (two threads, rows, a
   // short pair list), whether the particles are in id order (memory index = id), which it
   // needs, and rebuild_pairs()' choice of the split for the pairs just filtered, in key order:
-  // the particles [0, owner_particles_) and the pairs of first particles among them go to
-  // thread 0, at about half of an estimated step's work each (owner_lists() then lists what the
-  // arranged pairs need). refresh_split() rebuilds the lists after a setter changed the wish.
+  // whether the next interval splits at all (split_chooser_), and if so, the particles
+  // [0, owner_particles_) and the pairs of first particles among them go to thread 0, at a share
+  // of an estimated step's work that follows the threads' measured busy time (owner_lists() then
+  // lists what the arranged pairs need). refresh_split() rebuilds the lists after a setter
+  // changed the wish.
   bool owner_wanted() const;
   bool in_id_order() const;
   void choose_owner_split();

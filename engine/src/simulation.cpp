@@ -249,7 +249,8 @@ void Simulation::choose_owner_split() {
   // in the last step costs the law and its sum (about six), one apart its listing. The pairs
   // are in key order here, and a first particle's index is its id.
   constexpr double kTouchingCost = 6.0, kApartCost = 0.5;
-  std::vector<double> work(n, 1.0);
+  std::vector<double>& work = owner_work_by_particle_;
+  work.assign(n, 1.0);
   const std::int32_t* first = pairs_.first().data();
   double total = static_cast<double>(n);
   for (std::size_t b = 0; b < m; ++b) {

@@ -291,6 +291,7 @@ class Simulation {
   OwnerSplit owner_mode_ = OwnerSplit::Measured;
   std::int64_t owner_steps_ = 0;
   double owner_work_[kParts] = {0.0, 0.0};
+  std::vector<double> owner_work_by_particle_;  // choose_owner_split()'s estimate, kept between rebuilds
   struct alignas(64) BusyCycles {
     std::uint64_t cycles = 0;
   };

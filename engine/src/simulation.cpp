@@ -152,13 +152,15 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool r
   const double box = config_.system.box_length;
   if (neighbors_due(from_cells, skin)) {
     // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
-    // particle are close in memory. Ids, history and results follow by key.
+    // particle are close in memory; or, for the owner split, kept in id order. Ids, history and
+    // results follow by key.
     if (threads_ >= 2 && pairs_.size() < split_pairs_) {
       // The owner split needs memory index = id (choose_owner_split); pairs sorted by key then
       // run in memory order too, and ids, set on the lattice, stay close in space.
       if (!in_id_order()) {
         std::vector<std::int32_t> order(particles_.size());
-        for (std::size_t k = 0; k < order.size(); ++k) order[static_cast<std::size_t>(particles_.id[k])] = static_cast<std::int32_t>(k);
+        for (std::size_t k = 0; k < order.size(); ++k)
+          order[static_cast<std::size_t>(particles_.id[k])] = static_cast<std::int32_t>(k);
         particles_.permute(order);
         ++reorders_;
       }
@@ -221,8 +223,7 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool r
 bool Simulation::owner_wanted() const {
 #if defined(__AVX2__)
   return threads_ >= 2 && owner_mode_ != OwnerSplit::Never && particle_rows_ && kernel_ != KernelKind::Reference &&
-         uses_packed_copy() &&
-         pairs_.size() < split_pairs_ && particles_.size() >= 16;
+         uses_packed_copy() && pairs_.size() < split_pairs_ && particles_.size() >= 16;
 #else
   return false;
 #endif

@@ -13,8 +13,6 @@ set -euo pipefail
 a="$1" b="$2" rounds="${3:-4}" filter="${4:-BM_StepState/.*/simd/threads:1}"
 name=ab_min
 source "$(dirname "${BASH_SOURCE[0]}")/ab_common.sh"
-out="$(mktemp -d)"
-trap 'rm -rf "$out"' EXIT
 run() {  # label binary
   SWELL_STEP_MIN_TIME=0.1 taskset -c "${CORE:-1}" "$2" --benchmark_filter="$filter" --benchmark_repetitions="${REPS:-30}" \
     --benchmark_min_time=0.05 2>/dev/null | awk -v label="$1" '/^BM_/ && !/_(mean|median|stddev|cv)/ {print label, $1, $2}' >> "$out/samples"

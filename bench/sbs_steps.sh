@@ -11,8 +11,6 @@ set -euo pipefail
 a="$1" b="$2" rounds="${3:-4}" filter="${4:-BM_StepState/.*/simd/threads:1}"
 name=sbs_steps
 source "$(dirname "${BASH_SOURCE[0]}")/ab_common.sh"
-out="$(mktemp -d)"
-trap 'rm -rf "$out"' EXIT
 run() {  # binary core file
   taskset -c "$2" "$1" --benchmark_filter="$filter" 2>/dev/null | awk '/^BM_/ {print $1, $2}' > "$3"
 }

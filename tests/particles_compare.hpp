@@ -12,13 +12,16 @@
 
 namespace swell_test {
 
+using swell::Particles;
+// Every array a step reads or writes.
+inline constexpr swell::aligned_vector<double> Particles::*kStepFields[] = {
+    &Particles::x,  &Particles::y,  &Particles::z,  &Particles::vx,     &Particles::vy,       &Particles::vz,
+    &Particles::wx, &Particles::wy, &Particles::wz, &Particles::fx,     &Particles::fy,       &Particles::fz,
+    &Particles::tx, &Particles::ty, &Particles::tz, &Particles::radius, &Particles::inv_mass, &Particles::inv_inertia};
+
 inline void expect_bitwise_same(const swell::Particles& p, const swell::Particles& q) {
-  using swell::Particles;
   ASSERT_EQ(p.size(), q.size());
-  for (auto field : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz,
-                     &Particles::wx, &Particles::wy, &Particles::wz, &Particles::fx, &Particles::fy, &Particles::fz,
-                     &Particles::tx, &Particles::ty, &Particles::tz, &Particles::radius, &Particles::inv_mass,
-                     &Particles::inv_inertia})
+  for (auto field : kStepFields)
     for (std::size_t k = 0; k < p.size(); ++k)
       ASSERT_EQ(std::memcmp(&(p.*field)[k], &(q.*field)[k], sizeof(double)), 0) << "particle " << k;
   for (std::size_t k = 0; k < p.size(); ++k) ASSERT_EQ(p.id[k], q.id[k]);
@@ -26,13 +29,9 @@ inline void expect_bitwise_same(const swell::Particles& p, const swell::Particle
 
 // The same for two particle sets in any memory order, particle by particle by id.
 inline void expect_bitwise_same_by_id(const swell::Particles& p, const swell::Particles& q) {
-  using swell::Particles;
   ASSERT_EQ(p.size(), q.size());
   const std::vector<std::size_t> p_at = p.index_by_id(), q_at = q.index_by_id();
-  for (auto field : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz,
-                     &Particles::wx, &Particles::wy, &Particles::wz, &Particles::fx, &Particles::fy, &Particles::fz,
-                     &Particles::tx, &Particles::ty, &Particles::tz, &Particles::radius, &Particles::inv_mass,
-                     &Particles::inv_inertia})
+  for (auto field : kStepFields)
     for (std::size_t id = 0; id < p.size(); ++id)
       ASSERT_EQ(std::memcmp(&(p.*field)[p_at[id]], &(q.*field)[q_at[id]], sizeof(double)), 0) << "particle id " << id;
 }

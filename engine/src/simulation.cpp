@@ -154,14 +154,12 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool r
     // Locality: particles re-ordered by cell, so that the partners of a pair and the pairs of a
     // particle are close in memory; or, for the owner split, kept in id order. Ids, history and
     // results follow by key.
-    if (threads_ >= 2 && pairs_.size() < split_pairs_) {
+    if (keeps_id_order()) {
       // The owner split needs memory index = id (choose_owner_split); pairs sorted by key then
       // run in memory order too, and ids, set on the lattice, stay close in space.
       if (!in_id_order()) {
-        std::vector<std::int32_t> order(particles_.size());
-        for (std::size_t k = 0; k < order.size(); ++k)
-          order[static_cast<std::size_t>(particles_.id[k])] = static_cast<std::int32_t>(k);
-        particles_.permute(order);
+        const std::vector<std::size_t> by_id = particles_.index_by_id();
+        particles_.permute(std::vector<std::int32_t>(by_id.begin(), by_id.end()));
         ++reorders_;
       }
     } else if (steps_ >= next_reorder_step_) {
@@ -220,13 +218,10 @@ void Simulation::rebuild_pairs(bool from_cells, const ListScales& scales, bool r
   owner_lists();
 }
 
+bool Simulation::keeps_id_order() const { return threads_ >= 2 && pairs_.size() < split_pairs_; }
+
 bool Simulation::owner_wanted() const {
-#if defined(__AVX2__)
-  return threads_ >= 2 && owner_mode_ != OwnerSplit::Never && particle_rows_ && kernel_ != KernelKind::Reference &&
-         uses_packed_copy() && pairs_.size() < split_pairs_ && particles_.size() >= 16;
-#else
-  return false;
-#endif
+  return keeps_id_order() && owner_mode_ != OwnerSplit::Never && rows_possible() && particles_.size() >= 16;
 }
 
 bool Simulation::in_id_order() const {
@@ -611,7 +606,7 @@ void Simulation::prepare_parts() {
   for (auto* lists : {&touching_, &touching_by_key_})
     for (auto& list : *lists)
       if (list.size() < m + kernels::kTouchingListSlack) list.resize(m + kernels::kTouchingListSlack);
-  if (part_boundary() < m && !owner_active_ && part_sums_.size() != 6 * n) part_sums_.assign(6 * n, 0.0);
+  if (sums_apart() && part_sums_.size() != 6 * n) part_sums_.assign(6 * n, 0.0);
   if (uses_packed_copy()) packed_.resize(kernels::kPackedStride * n);
 }
 
@@ -629,14 +624,17 @@ kernels::ParticleView Simulation::kernel_view() const {
   return view;
 }
 
-bool Simulation::rows_apply() const {
+bool Simulation::rows_possible() const {
 #if defined(__AVX2__)
-  return particle_rows_ && kernel_ != KernelKind::Reference && uses_packed_copy() &&
-         (part_boundary() == pairs_.size() || owner_active_);
+  return particle_rows_ && kernel_ != KernelKind::Reference && uses_packed_copy();
 #else
   return false;
 #endif
 }
+
+bool Simulation::rows_apply() const { return rows_possible() && (part_boundary() == pairs_.size() || owner_active_); }
+
+bool Simulation::sums_apart() const { return part_boundary() < pairs_.size() && !owner_active_; }
 
 void Simulation::import_rows() {
   Particles& p = particles_;
@@ -766,7 +764,7 @@ void Simulation::contact_sum(int part) {
 #endif
   // Under the owner split on the arrays (one thread: the forces of a state, compute_forces),
   // the second part follows the first into F and q, which is the key order of all pairs.
-  const ForceSums sums = part == 0 || owner_active_ ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
+  const ForceSums sums = part == 0 || !sums_apart() ? force_sums_of(p) : scratch_sums(part_sums_, p.size());
   add_particle_sums(pairs_.first().data(), pairs_.second().data(), results.fx, list, count, sums);
 }
 
@@ -777,7 +775,7 @@ void Simulation::add_contact_forces(double dt) {
   if (view.packed) kernels::pack_particles(view, particles_.size(), packed_.data());
   const double largest[2] = {contact_part(dt, 0, view), contact_part(dt, 1, view)};
   if (!within_limit(largest, config_.safety.max_overlap * min_radius_)) check_overlaps();
-  if (part_boundary() < pairs_.size() && !owner_active_)
+  if (sums_apart())
     finish_particles<true, false>(Kinematics(particles_), scratch_sums(part_sums_, particles_.size()), 0,
                                   particles_.size(), 0.0);
 }
@@ -969,7 +967,7 @@ void Simulation::take_step(bool defer_kick) {
     if (rows_current_) return defer ? 0.0 : rows_kick(packed_.data(), force_rows_.data(), begin, end, half);
 #endif
     const Kinematics k(p);
-    const bool sums = part_boundary() < pairs_.size() && !owner_active_;
+    const bool sums = sums_apart();
     if (defer) return sums ? finish_particles<true, false>(k, scratch_sums(part_sums_, n), begin, end, half) : 0.0;
     return sums ? finish_particles<true, true>(k, scratch_sums(part_sums_, n), begin, end, half)
                 : finish_particles<false, true>(k, ForceSums{}, begin, end, half);

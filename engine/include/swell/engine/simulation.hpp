@@ -208,6 +208,7 @@ class Simulation {
   // lists what the arranged pairs need). refresh_split() rebuilds the lists after a setter
   // changed the wish.
   bool owner_wanted() const;
+  bool keeps_id_order() const;  // two or more threads, a short pair list: the particles in id order
   bool in_id_order() const;
   void choose_owner_split();
   void owner_lists();
@@ -266,7 +267,11 @@ class Simulation {
   bool particle_rows_ = true, rows_current_ = false;
   bool rows_grown_ = false;  // a growth step since import_rows(): export_rows() sets the masses
   std::int64_t row_steps_ = 0;
+  bool rows_possible() const;  // the rows' conditions but the parts: rows on, a SIMD kernel, packed
   bool rows_apply() const;  // whether this step keeps the particles in rows
+  // Whether the second part of the pairs sums into part_sums_, added per particle afterwards
+  // (split pairs; the owner split sums both parts into the rows or F and q, in key order).
+  bool sums_apart() const;
   void import_rows();
   void export_rows();
   // What a filter of the pair list reads (positions, radii, velocities) from the rows into the
